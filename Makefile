@@ -1,0 +1,49 @@
+# One command each. Every target first builds .venv from environment.txt (again when
+# environment.txt or pyproject.toml is newer than the last install).
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+export MPLBACKEND := Agg
+export PYTHONHASHSEED := 0
+export PIP_DISABLE_PIP_VERSION_CHECK := 1
+
+PYTEST_NBVAL := --nbval --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg
+
+.PHONY: all figures test unit lab notebooks bench browser-test clean
+
+all: figures
+
+$(STAMP): environment.txt pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "Python 3.11 or newer is needed (found " + sys.version.split()[0] + ")")'
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade "pip>=24"
+	$(PY) -m pip install --quiet -r environment.txt
+	@touch $(STAMP)
+
+## figures: every registered figure into figures/ as SVG and PNG (byte-identical on every run)
+figures: $(STAMP)
+	$(PY) -m chapter18.figures
+
+## test: unit and property tests, then every notebook under strict nbval, on 2 workers
+test: $(STAMP)
+	$(PY) -m pytest -q -n 2 --dist loadfile $(PYTEST_NBVAL) tests notebooks
+
+## unit: the unit and property tests only (quick)
+unit: $(STAMP)
+	$(PY) -m pytest -q -n 2 tests
+
+## lab: JupyterLab on notebooks/ (ipywidgets ships its JupyterLab extension prebuilt)
+lab: $(STAMP)
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
+
+## notebooks: re-execute every notebook in place, top to bottom, fresh kernel, normalized metadata
+notebooks: $(STAMP)
+	$(PY) tests/tools/notebooks.py execute notebooks/*.ipynb
+
+## bench: benchmarks measured side by side in one run, printed as a markdown table
+bench: $(STAMP)
+	$(PY) tests/benchmarks/run.py
+
+clean:
+	rm -rf $(VENV)

@@ -1,0 +1,230 @@
+"""The mountain car (book appendix F.4), vectorized over a batch of states.
+
+State s = (x, v), position x in [-1.2, 0.6] and speed v in [-0.07, 0.07]; three actions with
+indices 0, 1, 2 for accelerations a = -1, 0, +1 (the book's code numbers them 1, 2, 3). The
+book's step, in this order::
+
+    v' = v + 0.001 a - 0.0025 cos(3 x)
+    x' = x + v'                       (the new speed, before any clamping)
+    x' = clamp(x', -1.2, 0.6);  v' = clamp(v', -0.07, 0.07)
+
+There is no speed reset at the left wall. The goal x >= 0.6 is absorbing: a car there stays
+there and earns 0; every other step earns -1; gamma = 1. ``MountainCar.gymnasium()`` gives
+Gymnasium's MountainCar-v0 instead (goal 0.5 with v >= 0, speed clamped before the position
+update, speed zeroed at the left wall).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from chapter18._validation import (
+    check_actions,
+    check_array,
+    check_nonnegative_float,
+    check_positive_int,
+    check_rng,
+    check_states,
+)
+
+__all__ = [
+    "ACCELERATIONS",
+    "MountainCar",
+    "mountain_car_expert",
+    "mountain_car_features",
+    "MOUNTAIN_CAR_FEATURE_NAMES",
+]
+
+#: The acceleration a of action index 0, 1, 2.
+ACCELERATIONS = np.array([-1.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class MountainCar:
+    """The mountain car problem; every method takes a batch of states of shape (n, 2).
+
+    Book: Appendix F.4 (used in Examples 18.1, 18.3 and 18.4).
+    """
+
+    x_min: float = -1.2  # left wall
+    x_max: float = 0.6  # right edge of the map
+    v_min: float = -0.07
+    v_max: float = 0.07
+    goal: float = 0.6  # the goal is x >= goal (absorbing)
+    goal_velocity: float = -np.inf  # Gymnasium also asks v >= 0 at the goal
+    force: float = 0.001  # acceleration per unit action
+    gravity: float = 0.0025  # the hill's pull: -gravity * cos(3x)
+    noise_std: float = 1e-3  # std of the Gaussian noise on x and v in `transition`
+    zero_speed_at_left_wall: bool = False  # Gymnasium: True
+    clamp_speed_first: bool = False  # Gymnasium: clamp v' before x' = x + v'
+    gamma: float = 1.0  # discount
+
+    n_actions = 3
+    state_dim = 2
+    action_names = ("accelerate left", "coast", "accelerate right")
+
+    def __post_init__(self) -> None:
+        for name in ("x_min", "x_max", "v_min", "v_max", "goal", "force", "gravity"):
+            value = getattr(self, name)
+            if not np.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value!r}")
+        if not (self.x_min < self.x_max and self.v_min < self.v_max):
+            raise ValueError("the state box must have x_min < x_max and v_min < v_max")
+        if not self.x_min < self.goal <= self.x_max:
+            raise ValueError(f"goal must lie in ({self.x_min}, {self.x_max}], got {self.goal}")
+        check_nonnegative_float("noise_std", self.noise_std)
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must lie in (0, 1], got {self.gamma}")
+
+    @classmethod
+    def gymnasium(cls) -> "MountainCar":
+        """The configuration that reproduces Gymnasium's ``MountainCar-v0`` dynamics exactly.
+
+        Book: departs from Appendix F.4 in Gymnasium's three places (goal 0.5 with v >= 0, speed
+        clamped first, speed zeroed at the left wall); Gymnasium's 200-step limit is the
+        rollout depth, not part of the dynamics.
+        """
+        return cls(goal=0.5, goal_velocity=0.0, zero_speed_at_left_wall=True, clamp_speed_first=True)
+
+    def with_noise(self, noise_std: float) -> "MountainCar":
+        """A copy with another transition noise (0 makes ``transition`` deterministic)."""
+        return replace(self, noise_std=check_nonnegative_float("noise_std", noise_std))
+
+    # ----------------------------------------------------------------------------------- checks
+    def check_states(self, states, name: str = "states") -> np.ndarray:
+        """States as a float array (n, 2), finite (no bounds check: see ``in_bounds``)."""
+        return check_states(name, states, 2)
+
+    def check_actions(self, actions, n: int, name: str = "actions") -> np.ndarray:
+        """Action indices as int64 (n,), each in {0, 1, 2}."""
+        return check_actions(name, actions, 3, n)
+
+    def in_bounds(self, states) -> np.ndarray:
+        """Whether each state lies in the state box, shape (n,)."""
+        s = self.check_states(states)
+        return (
+            (s[:, 0] >= self.x_min) & (s[:, 0] <= self.x_max)
+            & (s[:, 1] >= self.v_min) & (s[:, 1] <= self.v_max)
+        )
+
+    # --------------------------------------------------------------------------------- dynamics
+    def is_terminal(self, states) -> np.ndarray:
+        """Whether each state is at the (absorbing) goal, shape (n,)."""
+        s = self.check_states(states)
+        return (s[:, 0] >= self.goal) & (s[:, 1] >= self.goal_velocity)
+
+    def reward(self, states, actions=None) -> np.ndarray:
+        """R(s) = -1 before the goal, 0 at the goal (the action does not matter), shape (n,)."""
+        return np.where(self.is_terminal(states), 0.0, -1.0)
+
+    def _step(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        x, v = s[:, 0], s[:, 1]
+        v_new = v + self.force * ACCELERATIONS[a] - self.gravity * np.cos(3.0 * x)
+        if self.clamp_speed_first:
+            v_new = np.clip(v_new, self.v_min, self.v_max)
+        x_new = np.clip(x + v_new, self.x_min, self.x_max)
+        v_new = np.clip(v_new, self.v_min, self.v_max)
+        if self.zero_speed_at_left_wall:
+            v_new = np.where((x_new == self.x_min) & (v_new < 0), 0.0, v_new)
+        done = (x >= self.goal) & (v >= self.goal_velocity)
+        return np.where(done[:, None], s, np.stack([x_new, v_new], axis=1))
+
+    def step(self, states, actions) -> np.ndarray:
+        """The deterministic next states (n, 2); states at the goal stay where they are.
+
+        Book: Appendix F.4, the deterministic step the book's ``simulate`` (and the IRL code) use.
+        """
+        s = self.check_states(states)
+        a = self.check_actions(actions, s.shape[0])
+        return self._step(s, a)
+
+    def transition(self, states, actions, rng: np.random.Generator) -> np.ndarray:
+        """Sample next states (n, 2): the deterministic step plus N(0, noise_std^2) on x and v.
+
+        Book: Appendix F.4's stochastic transition, sampled by the DAgger and SMILe rollouts
+        (``rand(T(s, a))``). Choice where the book's code is silent: the noisy sample is clamped
+        back into the state box (so states never leave it), and a car already at the goal
+        receives no noise (the goal stays absorbing).
+        """
+        s = self.check_states(states)
+        a = self.check_actions(actions, s.shape[0])
+        check_rng("rng", rng)
+        nxt = self._step(s, a)
+        if self.noise_std == 0.0:
+            return nxt
+        noise = rng.normal(0.0, self.noise_std, size=nxt.shape)
+        noisy = nxt + noise
+        noisy[:, 0] = np.clip(noisy[:, 0], self.x_min, self.x_max)
+        noisy[:, 1] = np.clip(noisy[:, 1], self.v_min, self.v_max)
+        done = (s[:, 0] >= self.goal) & (s[:, 1] >= self.goal_velocity)
+        return np.where(done[:, None], s, noisy)
+
+    # ------------------------------------------------------------------- initial distributions
+    def valley_start(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """n starts at the valley bottom at rest, x ~ U(-0.6, -0.4), v = 0 (as Gymnasium).
+
+        Book: the chapter states no initial distribution; this is one of the two offered.
+        """
+        check_rng("rng", rng)
+        n = check_positive_int("n", n)
+        return np.stack([rng.uniform(-0.6, -0.4, size=n), np.zeros(n)], axis=1)
+
+    def uniform_start(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """n starts uniform over the whole state box, as the book's problem package samples.
+
+        Book: the chapter states no initial distribution; this is one of the two offered.
+        """
+        check_rng("rng", rng)
+        n = check_positive_int("n", n)
+        x = rng.uniform(self.x_min, self.goal, size=n)
+        v = rng.uniform(self.v_min, self.v_max, size=n)
+        return np.stack([x, v], axis=1)
+
+    # ---------------------------------------------------------------------------------- drawing
+    def height(self, x) -> np.ndarray:
+        """The hill's profile y = sin(3x), the potential whose slope gives the cos(3x) pull."""
+        return np.sin(3.0 * check_array("x", x))
+
+
+def mountain_car_expert(states, at_rest: int = 1) -> np.ndarray:
+    """The expert of Examples 18.1, 18.3, 18.4: accelerate in the direction of travel.
+
+    Returns action indices (n,): 2 (a = +1) where v > 0, 0 (a = -1) where v < 0, and
+    ``at_rest`` where v = 0. Book: Example 18.1; the book does not say what the expert does at
+    v = 0; we coast (index 1) by default, as a public Python port of the book's code does. From a
+    standstill gravity then picks the direction, so the car still rolls and the expert follows.
+    """
+    s = check_states("states", states, 2)
+    if isinstance(at_rest, bool) or at_rest not in (0, 1, 2):
+        raise ValueError(f"at_rest must be an action index in {{0, 1, 2}}, got {at_rest!r}")
+    v = s[:, 1]
+    return np.where(v > 0, 2, np.where(v < 0, 0, at_rest)).astype(np.int64)
+
+
+MOUNTAIN_CAR_FEATURE_NAMES = ("1[v>0]", "1[v<0]", "x", "x^2", "v", "v^2", "xv")
+
+# Centre and half-width of the state box, used to bring x and v to [-1, 1].
+_X_CENTER, _X_HALF = -0.3, 0.9
+_V_CENTER, _V_HALF = 0.0, 0.07
+
+
+def mountain_car_features(states, standardize: bool = True) -> np.ndarray:
+    """Example 18.3's features f(s) = [1[v>0], 1[v<0], x, x^2, v, v^2, xv], shape (n, 7).
+
+    Raw, x is of order 1 and v of order 0.01, so v^2 is 10^4 times smaller than x^2 and plain
+    gradient ascent barely moves the speed weights. With ``standardize`` (the default) x and v are
+    first mapped affinely to [-1, 1] over the state box (x~ = (x + 0.3) / 0.9, v~ = v / 0.07);
+    the features then span the same functions up to a constant (which 1[v>0] + 1[v<0] carries),
+    but every column is of order 1 and one step size suits them all.
+    Book: Example 18.3 (the standardization is this project's choice, see the 18.2 notebook).
+    """
+    s = check_states("states", states, 2)
+    x, v = s[:, 0], s[:, 1]
+    if standardize:
+        x = (x - _X_CENTER) / _X_HALF
+        v = (v - _V_CENTER) / _V_HALF
+    return np.stack(
+        [(v > 0).astype(float), (v < 0).astype(float), x, x * x, v, v * v, x * v], axis=1
+    )

@@ -1,0 +1,143 @@
+"""Batched rollouts: m trajectories of depth d advance together as one array.
+
+A *problem* here is anything with ``state_dim``, ``n_actions``, ``is_terminal(states)``,
+``reward(states, actions)``, ``step(states, actions)`` (deterministic) and
+``transition(states, actions, rng)`` (stochastic), each taking a batch of states (n, state_dim);
+``MountainCar`` is one. A *policy* for a rollout is an ``act(states, rng) -> actions`` callable.
+An initial state distribution ``b`` is a callable ``b(rng, m) -> states (m, state_dim)``, such as
+``MountainCar().valley_start``, or an array of m start states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from chapter18._validation import check_actions, check_positive_int, check_rng, check_states
+
+__all__ = ["Trajectories", "rollout", "sample_starts"]
+
+Act = Callable[[np.ndarray, np.random.Generator], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Trajectories:
+    """m rollouts of depth d, stopped at the goal.
+
+    ``states`` (m, d + 1, state_dim): s_1 ... s_{d+1}; after the goal the state repeats.
+    ``actions`` (m, d): the action taken at each step, -1 once the rollout has ended.
+    ``active`` (m, d): True where step t was taken from a non-terminal state.
+    ``rewards`` (m, d): the reward of each step taken, 0 after the end.
+    """
+
+    states: np.ndarray
+    actions: np.ndarray
+    active: np.ndarray
+    rewards: np.ndarray
+
+    @property
+    def m(self) -> int:
+        return int(self.actions.shape[0])
+
+    @property
+    def d(self) -> int:
+        return int(self.actions.shape[1])
+
+    @property
+    def steps(self) -> np.ndarray:
+        """Steps taken by each rollout (the steps to the goal where it was reached), (m,)."""
+        return self.active.sum(axis=1)
+
+    @property
+    def reached_goal(self) -> np.ndarray:
+        """Whether each rollout ended at a terminal state within d steps, (m,)."""
+        return self.steps < self.d
+
+    @property
+    def success_rate(self) -> float:
+        return float(self.reached_goal.mean())
+
+    @property
+    def returns(self) -> np.ndarray:
+        """Undiscounted return of each rollout, (m,)."""
+        return self.rewards.sum(axis=1)
+
+    def visited_states(self) -> np.ndarray:
+        """The states at which an action was taken, rollout by rollout, (n, state_dim)."""
+        return self.states[:, :-1][self.active]
+
+    def taken_actions(self) -> np.ndarray:
+        """The actions taken at ``visited_states()``, (n,)."""
+        return self.actions[self.active]
+
+
+def sample_starts(b, rng: np.random.Generator, m: int, state_dim: int, name: str = "b") -> np.ndarray:
+    """Start states from ``b``: a callable b(rng, m) or an array of m states; checked."""
+    m = check_positive_int("m", m)
+    if callable(b):
+        starts = b(rng, m)
+        try:
+            starts = check_states(f"{name}(rng, m)", starts, state_dim)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name} must produce states of shape (m, {state_dim}): {exc}") from None
+        if starts.shape[0] != m:
+            raise ValueError(f"{name}(rng, {m}) must return {m} states, got {starts.shape[0]}")
+        return starts
+    try:
+        starts = check_states(name, b, state_dim)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"{name} must be a callable b(rng, m) or an array of start states (m, {state_dim}): {exc}"
+        ) from None
+    if starts.shape[0] != m:
+        raise ValueError(f"{name} holds {starts.shape[0]} start states but m = {m}")
+    return starts
+
+
+def rollout(
+    problem,
+    act: Act,
+    b,
+    m: int,
+    d: int,
+    rng: np.random.Generator,
+    noisy: bool = True,
+) -> Trajectories:
+    """Run m rollouts of depth d from s ~ b under ``act``, all as one batch.
+
+    Each step calls ``act`` once on the rollouts still running, then advances them with the
+    problem's stochastic ``transition`` (``noisy=True``, as the book's DAgger and SMILe sample
+    ``rand(T(s, a))``) or its deterministic ``step`` (as the book's ``simulate``). A rollout stops
+    at a terminal state; the book's loops run all d steps, but at the absorbing goal every later
+    step repeats the same state, so nothing is lost.
+    Book: the inner loops of Algorithms 18.2 to 18.4 (vectorized over the m rollouts).
+    """
+    check_rng("rng", rng)
+    m = check_positive_int("m", m)
+    d = check_positive_int("d", d)
+    if not callable(act):
+        raise TypeError(f"act must be callable act(states, rng) -> actions, got {type(act).__name__}")
+    sdim, n_actions = problem.state_dim, problem.n_actions
+    s = sample_starts(b, rng, m, sdim)
+    states = np.empty((m, d + 1, sdim))
+    actions = np.full((m, d), -1, dtype=np.int64)
+    active = np.zeros((m, d), dtype=bool)
+    rewards = np.zeros((m, d))
+    states[:, 0] = s
+    for t in range(d):
+        live = ~problem.is_terminal(s)
+        if not live.any():
+            states[:, t + 1 :] = s[:, None, :]
+            break
+        idx = np.flatnonzero(live)
+        a = check_actions("act(states, rng)", act(s[idx], rng), n_actions, idx.size)
+        nxt = problem.transition(s[idx], a, rng) if noisy else problem.step(s[idx], a)
+        actions[idx, t] = a
+        active[idx, t] = True
+        rewards[idx, t] = problem.reward(s[idx], a)
+        s = s.copy()
+        s[idx] = nxt
+        states[:, t + 1] = s
+    return Trajectories(states, actions, active, rewards)

@@ -1,0 +1,182 @@
+"""Notebook maintenance for the companion (what `make notebooks` runs).
+
+    python tests/tools/notebooks.py execute notebooks/*.ipynb   # re-run in place, fresh kernels
+    python tests/tools/notebooks.py check notebooks/*.ipynb     # hygiene only, changes nothing
+    python tests/tools/notebooks.py from-py SRC.py DEST.ipynb   # percent-format script -> notebook
+
+`execute` runs each notebook top to bottom in a fresh kernel (working directory: the notebook's
+folder), then normalizes it so that two runs give the same file: kernelspec python3, language_info
+without versions, no widget state, no execution timings, cell ids by position, widget-view outputs
+reduced to their text. It fails (exit 1) if a cell raised, wrote to stderr, or printed an absolute
+path, so such a notebook is mended rather than committed.
+
+`from-py` reads the percent format (`# %%` starts a code cell, `# %% [markdown]` a markdown cell
+whose lines drop a leading `# `, and `# %% tags=["nbval-ignore-output"]` sets tags).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import nbformat
+
+KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+LANGUAGE_INFO = {
+    "codemirror_mode": {"name": "ipython", "version": 3},
+    "file_extension": ".py",
+    "mimetype": "text/x-python",
+    "name": "python",
+    "nbconvert_exporter": "python",
+    "pygments_lexer": "ipython3",
+}
+WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
+ABSOLUTE_PATH = re.compile(r"(/root/|/home/|/tmp/|/work/|/Users/|site-packages)")
+KEEP_CELL_METADATA = ("tags",)
+
+
+def normalize(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
+    """Strip everything that changes from run to run or machine to machine."""
+    nb.metadata = nbformat.from_dict({"kernelspec": KERNELSPEC, "language_info": LANGUAGE_INFO})
+    nb.nbformat, nb.nbformat_minor = 4, 5
+    for i, cell in enumerate(nb.cells):
+        cell.id = f"cell-{i:03d}"
+        cell.metadata = nbformat.from_dict(
+            {k: v for k, v in cell.metadata.items() if k in KEEP_CELL_METADATA}
+        )
+        if cell.cell_type != "code":
+            cell.pop("outputs", None)
+            cell.pop("execution_count", None)
+            continue
+        for out in cell.get("outputs", []):
+            data = out.get("data")
+            if data and WIDGET_MIME in data:
+                del data[WIDGET_MIME]
+            if "metadata" in out:
+                out.metadata = nbformat.from_dict(
+                    {k: v for k, v in out.metadata.items() if not k.startswith("application/vnd.jupyter")}
+                )
+    return nb
+
+
+def problems(nb: nbformat.NotebookNode) -> list[str]:
+    """What a committed notebook must not contain."""
+    found = []
+    expected = 1
+    for i, cell in enumerate(nb.cells):
+        if cell.cell_type != "code" or not cell.source.strip():
+            continue
+        if cell.get("execution_count") != expected:
+            found.append(f"cell {i}: execution count {cell.get('execution_count')}, expected {expected}")
+        expected += 1
+        for out in cell.get("outputs", []):
+            if out.output_type == "error":
+                found.append(f"cell {i}: error {out.get('ename')}: {out.get('evalue')}")
+            if out.output_type == "stream" and out.get("name") == "stderr":
+                found.append(f"cell {i}: stderr output: {out.get('text', '')[:200]!r}")
+            text = json.dumps({k: v for k, v in out.items() if k != "data"}) + json.dumps(
+                {k: v for k, v in out.get("data", {}).items() if not k.startswith("image/")}
+            )
+            if ABSOLUTE_PATH.search(text):
+                found.append(f"cell {i}: output shows an absolute path")
+    return found
+
+
+def execute(path: Path, timeout: int = 600) -> tuple[str, float, list[str]]:
+    """Run one notebook in place in a fresh kernel; return (name, seconds, problems)."""
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:  # start from a clean slate: no stale outputs survive a failed cell
+        if cell.cell_type == "code":
+            cell.outputs, cell.execution_count = [], None
+    start = time.perf_counter()
+    client = NotebookClient(
+        nb,
+        timeout=timeout,
+        kernel_name="python3",
+        allow_errors=True,
+        resources={"metadata": {"path": str(path.parent)}},
+    )
+    client.execute()
+    seconds = time.perf_counter() - start
+    nb = normalize(nb)
+    nbformat.validate(nb)
+    nbformat.write(nb, path)
+    return path.name, seconds, problems(nb)
+
+
+def from_py(src: Path, dest: Path) -> None:
+    """Convert a percent-format script into a notebook (outputs empty)."""
+    header = re.compile(r"^# %%(?P<md> \[markdown\])?(?:\s+tags=(?P<tags>\[.*\]))?\s*$")
+    cells: list[nbformat.NotebookNode] = []
+    kind, tags, lines = None, [], []
+
+    def flush() -> None:
+        if kind is None:
+            return
+        body = "\n".join(lines).strip("\n")
+        if kind == "markdown":
+            body = "\n".join(re.sub(r"^# ?", "", ln) for ln in body.splitlines())
+            cell = nbformat.v4.new_markdown_cell(body)
+        else:
+            cell = nbformat.v4.new_code_cell(body)
+        if tags:
+            cell.metadata["tags"] = tags
+        cells.append(cell)
+
+    for line in src.read_text().splitlines():
+        m = header.match(line)
+        if m:
+            flush()
+            kind = "markdown" if m.group("md") else "code"
+            tags = json.loads(m.group("tags")) if m.group("tags") else []
+            lines = []
+        elif kind is not None:
+            lines.append(line)
+    flush()
+    nb = nbformat.v4.new_notebook(cells=cells)
+    nbformat.write(normalize(nb), dest)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    ex = sub.add_parser("execute", help="re-run notebooks in place, normalized")
+    ex.add_argument("paths", nargs="+", type=Path)
+    ex.add_argument("-j", "--jobs", type=int, default=min(2, os.cpu_count() or 1))
+    ck = sub.add_parser("check", help="report hygiene problems, change nothing")
+    ck.add_argument("paths", nargs="+", type=Path)
+    fp = sub.add_parser("from-py", help="percent-format script to notebook")
+    fp.add_argument("src", type=Path)
+    fp.add_argument("dest", type=Path)
+    args = parser.parse_args(argv)
+
+    if args.command == "from-py":
+        from_py(args.src, args.dest)
+        return 0
+    failed = False
+    if args.command == "check":
+        for path in args.paths:
+            for p in problems(nbformat.read(path, as_version=4)):
+                print(f"{path.name}: {p}")
+                failed = True
+        return int(failed)
+    paths = [p.resolve() for p in args.paths]
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        for name, seconds, found in pool.map(execute, paths):
+            print(f"{name:55s} {seconds:6.1f} s", flush=True)
+            for p in found:
+                print(f"    {p}")
+                failed = True
+    return int(failed)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

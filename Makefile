@@ -27,7 +27,7 @@ figures: $(STAMP)
 
 ## test: unit and property tests, then every notebook under strict nbval, on 2 workers
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist loadfile $(PYTEST_NBVAL) tests notebooks
+	$(PY) -m pytest -q -n 2 --dist loadgroup $(PYTEST_NBVAL) tests notebooks
 
 ## unit: the unit and property tests only (quick)
 unit: $(STAMP)

@@ -12,6 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import matplotlib as mpl
+import matplotlib.style
 
 __all__ = [
     "ACTION_COLORS",

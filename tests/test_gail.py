@@ -1,0 +1,236 @@
+"""GAIL (Section 18.6): the discriminator, its inputs, the surrogate reward, and a short run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from chapter18 import MountainCar, SoftmaxPolicy, mountain_car_expert, mountain_car_features, rollout
+from chapter18.gail import (
+    GAIL,
+    Discriminator,
+    StateActionPairs,
+    TrajectoryWindows,
+    action_switch_rate,
+    expert_inputs,
+    mountain_car_gail,
+    mountain_car_pair_features,
+    run_mountain_car_gail,
+    surrogate_reward,
+)
+
+
+def _sigmoid(z):
+    return 1.0 / (1.0 + np.exp(-z))
+
+
+@pytest.fixture
+def expert_data(rng):
+    mc = MountainCar()  # starts from which some rollouts reach the goal within 60 steps
+    starts = np.array([[0.2, 0.05], [-0.5, 0.0], [0.4, 0.03], [-0.9, -0.02]])
+    return rollout(mc, lambda s, r: mountain_car_expert(s), starts, 4, 60, rng)
+
+
+# ------------------------------------------------------------------------------ discriminator
+@pytest.mark.parametrize("n_hidden", [0, 3])
+def test_discriminator_gradient_matches_finite_differences(rng, n_hidden):
+    C = Discriminator(5, n_hidden)
+    phi = C.initial_phi(rng) + 0.3 * rng.normal(size=C.n_params)
+    Xp, Xe = rng.normal(size=(40, 5)), rng.normal(loc=0.5, size=(30, 5))
+    g = C.gradient(phi, Xp, Xe)
+    h = 1e-6
+    fd = np.array([(C.objective(phi + h * e, Xp, Xe) - C.objective(phi - h * e, Xp, Xe)) / (2 * h)
+                   for e in np.eye(C.n_params)])
+    assert np.allclose(g, fd, atol=1e-7)
+
+
+@pytest.mark.parametrize("n_hidden", [0, 4])
+def test_objective_is_eq_18_19_by_hand(rng, n_hidden):
+    C = Discriminator(3, n_hidden)
+    phi = C.initial_phi(rng) + rng.normal(size=C.n_params)
+    Xp, Xe = rng.normal(size=(10, 3)), rng.normal(size=(7, 3))
+    cp, ce = _sigmoid(C.logits(phi, Xp)), _sigmoid(C.logits(phi, Xe))
+    assert C.objective(phi, Xp, Xe) == pytest.approx(np.mean(np.log(cp)) + np.mean(np.log(1 - ce)))
+    assert np.allclose(C.probability(phi, Xp), cp)
+    assert np.allclose(surrogate_reward(C, phi, Xp), -np.log(cp))
+
+
+def test_logistic_logits_by_hand(rng):
+    C = Discriminator(4)
+    phi = rng.normal(size=5)
+    X = rng.normal(size=(6, 4))
+    assert np.allclose(C.logits(phi, X), X @ phi[:4] + phi[4])
+
+
+def test_log_probabilities_stay_finite_for_a_very_sure_discriminator():
+    C = Discriminator(1)
+    X = np.array([[-1.0], [0.0], [1.0]])
+    for w in (1e3, 1e8, 1e300):
+        logc, log1mc = C.log_probabilities(np.array([w, 0.0]), X)
+        assert np.all(np.isfinite(logc)) and np.all(np.isfinite(log1mc))
+        r = surrogate_reward(C, np.array([w, 0.0]), X)
+        assert np.all(np.isfinite(r)) and np.all(r >= 0)
+    assert np.isfinite(C.objective(np.array([1e300, 0.0]), X, X))
+
+
+def test_training_increases_the_objective_and_separates(rng):
+    C = Discriminator(2)
+    Xp, Xe = rng.normal(loc=-1, size=(200, 2)), rng.normal(loc=1, size=(200, 2))
+    phi0 = C.initial_phi()
+    assert C.accuracy(phi0, Xp, Xe) == 0.5  # C = 1/2 everywhere: chance
+    phi = C.train(phi0, Xp, Xe, alpha=1.0, k_max=50)
+    assert C.objective(phi, Xp, Xe) > C.objective(phi0, Xp, Xe) + 0.3
+    assert C.accuracy(phi, Xp, Xe) > 0.85
+    assert np.array_equal(phi0, np.zeros(3))  # not mutated
+    # identical data: the best discriminator stays at chance
+    phi_same = C.train(phi0, Xp, Xp, alpha=1.0, k_max=50)
+    assert C.accuracy(phi_same, Xp, Xp) == pytest.approx(0.5)
+
+
+def test_network_needs_rng_and_starts_at_one_half(rng):
+    with pytest.raises(ValueError, match="rng"):
+        Discriminator(3, 4).initial_phi()
+    C = Discriminator(3, 4)
+    phi = C.initial_phi(rng)
+    assert phi.shape == (C.n_params,) == (4 * 3 + 2 * 4 + 1,)
+    assert np.allclose(C.probability(phi, rng.normal(size=(5, 3))), 0.5)
+
+
+# --------------------------------------------------------------------------------- inputs
+def test_pair_features_are_one_hot_blocks(rng):
+    s = np.column_stack([rng.uniform(-1.2, 0.6, 9), rng.uniform(-0.07, 0.07, 9)])
+    a = np.array([0, 1, 2] * 3)
+    psi = mountain_car_pair_features(s, a).reshape(9, 3, 7)
+    F = mountain_car_features(s)
+    for i in range(9):
+        for b in range(3):
+            assert np.array_equal(psi[i, b], F[i] if b == a[i] else np.zeros(7))
+
+
+def test_pair_inputs_mark_the_absorbing_goal(expert_data):
+    D = expert_data
+    assert D.reached_goal.any()  # the fixture's expert reaches the goal in some rollouts
+    X, valid = StateActionPairs()(D)
+    assert X.shape == (D.m, D.d, 22) and valid.all()
+    act = D.active
+    assert np.all(X[~act, :21] == 0) and np.all(X[~act, 21] == 1)
+    assert np.all(X[act, 21] == 0)
+    assert np.allclose(X[act, :21], mountain_car_pair_features(D.visited_states(), D.taken_actions()))
+    Xn, valid_n = StateActionPairs(absorbing=False)(D)
+    assert Xn.shape == (D.m, D.d, 21) and np.array_equal(valid_n, act)
+
+
+def test_trajectory_windows_hold_the_last_pairs(expert_data):
+    D = expert_data
+    L = 3
+    X1, _ = StateActionPairs()(D)
+    XL, valid = TrajectoryWindows(L)(D)
+    assert XL.shape == (D.m, D.d, 22 * L) and valid.all()
+    for t in (0, 1, 2, 10, D.d - 1):
+        for j in range(L):  # block j of the window at t is pair max(t - (L - 1) + j, 0)
+            assert np.array_equal(XL[:, t, 22 * j : 22 * (j + 1)], X1[:, max(t - (L - 1) + j, 0)])
+
+
+def test_action_switch_rate_by_hand():
+    mc = MountainCar()
+    starts = np.array([[-0.5, 0.0]])
+    rng = np.random.default_rng(0)
+    alternate = rollout(mc, lambda s, r: np.full(len(s), 0), starts, 1, 10, rng)
+    assert action_switch_rate(alternate) == 0.0
+    flip = iter([0, 2] * 10)
+    tr = rollout(mc, lambda s, r: np.array([next(flip)]), starts, 1, 10, rng)
+    assert action_switch_rate(tr) == pytest.approx(100.0)
+
+
+# ----------------------------------------------------------------------------------- GAIL
+def test_short_gail_run_learns_to_reach_the_goal():
+    gail, D, result = run_mountain_car_gail(0, m=12, k_max=14, epsilon=0.05)
+    h = result.history
+    assert h.theta.shape == (15, 3, 7) and h.phi.shape == (15, 23)
+    assert np.all(h.kl <= 0.05 + 1e-12)
+    assert np.all(h.improvement[h.accepted] > 0)
+    # measured with the true reward only: reached by the end, not at the start
+    assert h.success_rate[0] == 0.0
+    check = gail.simulate(result.theta, np.random.default_rng(99))
+    assert check.success_rate >= 0.8
+    assert h.accuracy[-3:].mean() < h.accuracy[:3].mean() - 0.15
+
+
+def test_gail_with_windows_and_network_runs(rng):
+    gail, D = mountain_car_gail(rng, n_expert=3, d=60, m=4, k_max=2, window=3, n_hidden=4, lam=0.01)
+    theta = gail.policy.initial_theta()
+    result = gail.optimize(D, theta, rng=rng)
+    assert result.phi.shape == (gail.discriminator.n_params,)
+    assert np.all(np.isfinite(result.theta)) and np.array_equal(theta, np.zeros((3, 7)))
+
+
+def test_optimize_is_reproducible_and_does_not_mutate(rng):
+    gail, D = mountain_car_gail(np.random.default_rng(1), n_expert=3, d=50, m=4, k_max=3)
+    states_before = D.states.copy()
+    theta = np.zeros((3, 7))
+    phi = np.zeros(23)
+    r1 = gail.optimize(D, theta, phi, rng=np.random.default_rng(5))
+    r2 = gail.optimize(D, theta, phi, rng=np.random.default_rng(5))
+    assert np.array_equal(r1.theta, r2.theta) and np.array_equal(r1.phi, r2.phi)
+    assert np.array_equal(D.states, states_before) and not theta.any() and not phi.any()
+
+
+def _gail(**kw):
+    mc = MountainCar()
+    base = dict(problem=mc, b=mc.valley_start, d=60, m=4, policy=SoftmaxPolicy(mountain_car_features, 3, 7))
+    base.update(kw)
+    return GAIL(**base)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"alpha": -1.0}, "alpha"),
+        ({"alpha": 0.0}, "alpha"),
+        ({"gamma": 1.5}, "gamma"),
+        ({"gamma": 0.0}, "gamma"),
+        ({"lam": -0.1}, "lam"),
+        ({"k_phi": -1}, "k_phi"),
+        ({"k_max": 0}, "k_max"),
+        ({"d": 0}, "d"),
+        ({"m": 0}, "m"),
+        ({"discriminator": Discriminator(5)}, "discriminator.n_inputs"),
+        ({"policy": object()}, "policy"),
+        ({"inputs": "pairs"}, "inputs"),
+        ({"trust_region": 0.01}, "trust_region"),
+    ],
+)
+def test_bad_settings_are_named(kwargs, name):
+    with pytest.raises((ValueError, TypeError), match=name):
+        _gail(**kwargs)
+
+
+def test_bad_demonstrations_and_parameters_are_named(rng, expert_data):
+    gail = _gail(d=60)
+    theta = np.zeros((3, 7))
+    with pytest.raises(TypeError, match=r"^D"):
+        gail.optimize((expert_data.visited_states(), expert_data.taken_actions()), theta, rng=rng)
+    short = rollout(MountainCar(), lambda s, r: mountain_car_expert(s), MountainCar().valley_start, 2, 30, rng)
+    with pytest.raises(ValueError, match=r"^D"):
+        gail.optimize(short, theta, rng=rng)  # depth 30, rollouts of depth 60
+    bad_actions = expert_data.actions.copy()
+    bad_actions[0, 0] = 5
+    broken = type(expert_data)(expert_data.states, bad_actions, expert_data.active, expert_data.rewards)
+    with pytest.raises(ValueError, match=r"^D"):
+        gail.optimize(broken, theta, rng=rng)  # an action index out of range
+    flat = type(expert_data)(expert_data.states[:, :, :1], expert_data.actions, expert_data.active,
+                             expert_data.rewards)
+    with pytest.raises(ValueError, match=r"^D"):
+        gail.optimize(flat, theta, rng=rng)  # states with one column
+    with pytest.raises(ValueError, match="theta"):
+        gail.optimize(expert_data, np.zeros((3, 6)), rng=rng)
+    with pytest.raises(ValueError, match="phi"):
+        gail.optimize(expert_data, theta, np.zeros(5), rng=rng)
+    with pytest.raises(TypeError, match="rng"):
+        gail.optimize(expert_data, theta, rng=0)
+    with pytest.raises(TypeError, match="inputs"):
+        expert_inputs("pairs", expert_data)
+    with pytest.raises(ValueError, match="X"):
+        Discriminator(3).probability(np.zeros(4), np.zeros((2, 4)))
+    with pytest.raises(ValueError, match="phi"):
+        Discriminator(3).probability(np.zeros(3), np.zeros((2, 3)))

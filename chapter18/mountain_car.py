@@ -41,6 +41,11 @@ __all__ = [
 ACCELERATIONS = np.array([-1.0, 0.0, 1.0])
 
 
+def _clamp(values: np.ndarray, low: float, high: float) -> np.ndarray:
+    # the same numbers as np.clip, without its per-call overhead (this runs at every step)
+    return np.minimum(np.maximum(values, low), high)
+
+
 @dataclass(frozen=True)
 class MountainCar:
     """The mountain car problem; every method takes a batch of states of shape (n, 2).
@@ -123,9 +128,9 @@ class MountainCar:
         x, v = s[:, 0], s[:, 1]
         v_new = v + self.force * ACCELERATIONS[a] - self.gravity * np.cos(3.0 * x)
         if self.clamp_speed_first:
-            v_new = np.clip(v_new, self.v_min, self.v_max)
-        x_new = np.clip(x + v_new, self.x_min, self.x_max)
-        v_new = np.clip(v_new, self.v_min, self.v_max)
+            v_new = _clamp(v_new, self.v_min, self.v_max)
+        x_new = _clamp(x + v_new, self.x_min, self.x_max)
+        v_new = _clamp(v_new, self.v_min, self.v_max)
         if self.zero_speed_at_left_wall:
             v_new = np.where((x_new == self.x_min) & (v_new < 0), 0.0, v_new)
         done = (x >= self.goal) & (v >= self.goal_velocity)
@@ -156,8 +161,8 @@ class MountainCar:
             return nxt
         noise = rng.normal(0.0, self.noise_std, size=nxt.shape)
         noisy = nxt + noise
-        noisy[:, 0] = np.clip(noisy[:, 0], self.x_min, self.x_max)
-        noisy[:, 1] = np.clip(noisy[:, 1], self.v_min, self.v_max)
+        noisy[:, 0] = _clamp(noisy[:, 0], self.x_min, self.x_max)
+        noisy[:, 1] = _clamp(noisy[:, 1], self.v_min, self.v_max)
         done = (s[:, 0] >= self.goal) & (s[:, 1] >= self.goal_velocity)
         return np.where(done[:, None], s, noisy)
 

@@ -47,7 +47,7 @@ def sample_categorical(probs, rng: np.random.Generator) -> np.ndarray:
     """One index per row of ``probs`` (n, k), by inverse transform with one uniform per row."""
     p = check_array("probs", probs, ndim=2)
     check_rng("rng", rng)
-    if p.shape[1] == 0 or np.any(p < 0) or not np.allclose(p.sum(axis=1), 1.0, atol=1e-8):
+    if p.shape[1] == 0 or p.min(initial=0.0) < 0 or np.abs(p.sum(axis=1) - 1.0).max(initial=0.0) > 1e-8:
         raise ValueError("probs must have non-negative rows that sum to 1")
     u = rng.random(p.shape[0])
     cdf = np.cumsum(p, axis=1)

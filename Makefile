@@ -45,5 +45,17 @@ notebooks: $(STAMP)
 bench: $(STAMP)
 	$(PY) tests/benchmarks/run.py
 
+## browser-test: every notebook in JupyterLab, driven in Debian's headless Chromium (installed
+## through apt when missing): no errors, explorers render and react, one screenshot per notebook
+CHROMIUM     ?= /usr/bin/chromium
+BROWSER_TEST := tests/browser/run_in_browser.py
+browser-test: $(STAMP)
+	@test -x $(CHROMIUM) || { \
+	  command -v apt-get >/dev/null || { echo "browser-test: $(CHROMIUM) is missing and there is no apt-get to install it"; exit 1; }; \
+	  echo "browser-test: installing Debian's chromium (apt-get install -y chromium)"; \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y chromium \
+	    || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium; }; }
+	$(PY) $(BROWSER_TEST) --chromium $(CHROMIUM)
+
 clean:
 	rm -rf $(VENV)

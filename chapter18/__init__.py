@@ -96,6 +96,17 @@ _EXPORTS: dict[str, str] = {
     "elevator_max_entropy": "elevator",
     "max_entropy_distribution": "elevator",
     "most_entropic": "elevator",
+    # --- Sections 18.7 and 18.8: summary and exercises
+    "MountainCarGrid": "mountain_car_mdp",
+    "DiscretizationReport": "mountain_car_mdp",
+    "discretization_report": "mountain_car_mdp",
+    "grid_act": "mountain_car_mdp",
+    "rollout_assigned": "mountain_car_mdp",
+    "rollout_mixture": "mountain_car_mdp",
+    "SummarySetting": "summary",
+    "Summary": "summary",
+    "MethodRun": "summary",
+    "run_summary": "summary",
     # --- the real world: Gymnasium, demonstration files
     "GymnasiumProblem": "gymnasium_adapter",
     "GymnasiumAgent": "gymnasium_adapter",

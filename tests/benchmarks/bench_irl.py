@@ -1,0 +1,158 @@
+"""Soft value iteration + occupancy measures (the max-ent IRL inner loop), and IRL at 10^4 states.
+
+Candidate: ``soft_value_iteration(T, R, gamma, H)`` then ``occupancy_measures(T, pi, b, gamma)``,
+each validating its inputs. Baseline, measured in the same run: a literal translation of the
+recursions that loops over time steps, states and actions as the book's Algorithm 18.6 loops
+over its states (only the innermost sum over s' or s is a numpy dot). Dense random MDPs with
+6 actions and horizon 40; the target is the issue's: a full backward and forward pass within
+1 ms at 28 states. The sparse 100 x 100 grid (10^4 states) has no baseline: its dense T would
+need 3.2 GB.
+
+    python tests/benchmarks/run.py --only irl
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from tests.benchmarks.harness import Result, best_time
+
+H = 40
+GAMMA = 0.9
+A = 6
+
+
+def loop_soft_vi_and_occupancy(T, R, b, gamma, horizon):
+    """The recursions state by state and action by action (the baseline)."""
+    S, n_actions = R.shape
+    V = np.zeros((horizon, S))
+    Q = np.zeros((horizon, S, n_actions))
+    for t in range(horizon - 1, -1, -1):
+        for s in range(S):
+            for a in range(n_actions):
+                Q[t, s, a] = R[s, a] + (
+                    0.0 if t == horizon - 1 else gamma * np.dot(T[s, a], V[t + 1])
+                )
+            m = Q[t, s].max()
+            V[t, s] = m + math.log(sum(math.exp(q - m) for q in Q[t, s]))
+    pi = np.exp(Q - V[:, :, None])
+    D = np.zeros((horizon + 1, S))
+    D[0] = b
+    for t in range(horizon):
+        for s2 in range(S):
+            D[t + 1, s2] = sum(np.dot(D[t] * pi[t, :, a], T[:, a, s2]) for a in range(n_actions))
+    return V, Q, pi, D
+
+
+def _random_mdp(S: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    T = rng.random((S, A, S))
+    T /= T.sum(axis=2, keepdims=True)
+    return T, rng.normal(size=(S, A)), np.full(S, 1.0 / S)
+
+
+def run() -> list[Result]:
+    from chapter18 import DiscreteMDP, GridWorld, occupancy_measures, soft_value_iteration
+
+    results = []
+    for S in (28, 100, 500):
+        T, R, b = _random_mdp(S)
+
+        def candidate(T=T, R=R, b=b):  # bound now: the closures run inside this iteration
+            pi = soft_value_iteration(T, R, GAMMA, H)[2]
+            return occupancy_measures(T, pi, b, GAMMA)
+
+        # the two give the same numbers (checked here so the ratio compares equal work)
+        D_fast = candidate()[0]
+        D_loop = loop_soft_vi_and_occupancy(T, R, b, GAMMA, H)[3]
+        assert np.allclose(D_fast, D_loop, atol=1e-12), "candidate and baseline disagree"
+        fast = best_time(candidate, repeat=20 if S < 500 else 5, number=5 if S < 500 else 1)
+        slow = best_time(
+            lambda T=T, R=R, b=b: loop_soft_vi_and_occupancy(T, R, b, GAMMA, H),
+            repeat=3 if S < 500 else 1,
+        )
+        target = "<= 1 ms at 28 states" if S == 28 else ""
+        results.append(
+            Result(
+                f"soft VI + occupancy, dense, {S} states x {A} actions, H = {H}",
+                fast,
+                baseline_name="loops over states",
+                baseline_value=slow,
+                target=target,
+                met=(fast <= 1e-3) if S == 28 else None,
+            )
+        )
+        if S == 28:
+            mdp = DiscreteMDP(T, R, GAMMA, b)
+
+            def methods(mdp=mdp):
+                return mdp.occupancy_measures(mdp.soft_value_iteration(horizon=H)[2])
+
+            results.append(
+                Result(
+                    f"  same through DiscreteMDP methods (T checked once), {S} states",
+                    best_time(methods, repeat=20, number=5),
+                    baseline_name="loops over states",
+                    baseline_value=slow,
+                    target="<= 1 ms",
+                    met=None,
+                )
+            )
+
+    # 10^4 states: the sparse grid world
+    start = time.perf_counter()
+    grid = GridWorld.random(100, 100)
+    build = time.perf_counter() - start
+    results.append(Result("100 x 100 grid world: build sparse T (10^4 states, 5 actions)", build))
+
+    def grid_pass():
+        pi = soft_value_iteration(grid.T, grid.R, GAMMA, H)[2]
+        return occupancy_measures(grid.T, pi, grid.b, GAMMA)
+
+    results.append(
+        Result(f"soft VI + occupancy, sparse, 10^4 states, H = {H}", best_time(grid_pass, repeat=3))
+    )
+    results.append(
+        Result(
+            "infinite-horizon soft VI, sparse, 10^4 states (tol 1e-8)",
+            best_time(lambda: grid.soft_value_iteration(tol=1e-8), repeat=3),
+        )
+    )
+    results.append(_grid_max_entropy(grid))
+    return results
+
+
+def _grid_max_entropy(grid, k_max: int = 20, m: int = 500, d: int = 30) -> Result:
+    """Time per iteration of MaximumEntropyIRL (Algorithm 18.6) on the 10^4-state grid."""
+    from chapter18 import MaximumEntropyIRL
+    from chapter18.mdp import DynamicProgrammingRL, TabularPolicy
+
+    F = grid.features()
+    policy = TabularPolicy(grid.n_states, grid.n_actions)
+    D = grid.sample_trajectories(grid.optimal_policy(), m, d, np.random.default_rng(1))
+    b = np.bincount(D.states[:, 0], minlength=grid.n_states) / m
+    RL = DynamicProgrammingRL(grid, lambda s, a: F[np.asarray(s)], soft=True, tol=1e-6)
+    irl = MaximumEntropyIRL(
+        grid,
+        b,
+        d,
+        policy,
+        policy.probability,
+        lambda phi, s, a: F[np.asarray(s)],
+        RL,
+        alpha=10.0 / m,
+        k_max=k_max,
+    )
+    start = time.perf_counter()
+    its = list(irl.iterates(D, np.zeros(F.shape[1]), policy.uniform()))
+    per_iteration = (time.perf_counter() - start) / k_max
+    # for a linear reward the gradient is |D| times the feature gap mu_E - mu_phi
+    gap0, gap1 = (np.linalg.norm(its[i].gradient) / m for i in (0, -1))
+    return Result(
+        f"MaximumEntropyIRL, 10^4-state grid, per iteration (feature gap {gap0:.2f} -> {gap1:.3f} "
+        f"in {k_max} iterations)",
+        per_iteration,
+    )

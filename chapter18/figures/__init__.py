@@ -75,12 +75,24 @@ def _load_all() -> None:
     _LOADED = True
 
 
+# The section each of the book's own labels belongs to (examples and figures are numbered
+# through the chapter, not by section); exercises are Section 18.8.
+_BOOK_SECTION = {
+    "example-18.1": 1, "example-18.2": 1, "figure-18.1": 1, "example-18.3": 2,
+    "example-18.4": 3, "figure-18.2": 4, "figure-18.3": 6,
+}
+
+
 def _sort_key(label: str) -> tuple:
-    # Book order: by section number, then book figures before section extras, then name.
+    """Book order: by section, the book's own figures before a section's extras, then by name."""
     import re
 
-    m = re.search(r"18\.(\d+)", label)
-    return (int(m.group(1)) if m else 99, not label.startswith(("example", "figure", "exercise")), label)
+    if label in _BOOK_SECTION:
+        return (_BOOK_SECTION[label], 0, label)
+    if label.startswith("exercise-"):
+        return (8, 0, tuple(int(n) for n in re.findall(r"\d+", label)))
+    m = re.match(r"section-18\.(\d+)-", label)
+    return (int(m.group(1)) if m else 99, 1, label)
 
 
 def labels() -> list[str]:

@@ -56,8 +56,13 @@ _EXPORTS: dict[str, str] = {
     "COLORS": "style",
     # --- Sections 18.2 and 18.3: DAgger and SMILe
     "DataSetAggregation": "dagger",
+    "GeometricMixing": "dagger",
     "SMILe": "smile",
     "MixedPolicy": "smile",
+    "mixing_probabilities": "smile",
+    "ImitationTask": "imitation_comparison",
+    "compare_imitation": "imitation_comparison",
+    "LabellingWidget": "labelling_widget",
     # --- Sections 18.4 and 18.5: discrete MDPs, hex world, max-margin and max-entropy IRL
     "DiscreteMDP": "mdp",
     "soft_value_iteration": "mdp",

@@ -1,0 +1,297 @@
+"""DAgger (Algorithm 18.2): aggregation, warm starts, the learner drives, the goal is reached."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+import chapter18 as c18
+from chapter18.dagger import DataSetAggregation, GeometricMixing
+from chapter18.demonstrations import Demonstrations
+from chapter18.imitation_comparison import ImitationTask, evaluate
+from chapter18.smile import SMILe
+
+
+@pytest.fixture
+def task() -> ImitationTask:
+    return ImitationTask.mountain_car()
+
+
+def _start(task, rng):
+    return task.initial_data(rng), task.initial_theta()
+
+
+# ------------------------------------------------------------------------- the algorithm
+def test_first_fit_equals_plain_bc(task, rng):
+    D0, theta0 = _start(task, rng)
+    result = task.dagger(3).run(D0, theta0, rng)
+    np.testing.assert_array_equal(result.history[0].theta, task.bc.optimize(D0, theta0))
+    assert result.history[0].rollouts is None and result.history[0].n_D == len(D0)
+    # k_max = 1 is behavioral cloning alone
+    only = task.dagger(1).optimize(D0, theta0, np.random.default_rng(0))
+    np.testing.assert_array_equal(only, task.bc.optimize(D0, theta0))
+
+
+def test_data_set_grows_by_exactly_the_visited_states_and_keeps_earlier_pairs(task, rng):
+    D0, theta0 = _start(task, rng)
+    result = task.dagger(4).run(D0, theta0, rng)
+    previous = result.history[0].D
+    for it in result.history[1:]:
+        visited = it.rollouts.visited_states()
+        assert visited.shape[0] == int(it.rollouts.active.sum()) > 0
+        assert it.n_D == len(previous) + visited.shape[0] == len(previous) + it.n_new
+        np.testing.assert_array_equal(it.D.states[: len(previous)], previous.states)
+        np.testing.assert_array_equal(it.D.actions[: len(previous)], previous.actions)
+        np.testing.assert_array_equal(it.new_states, visited)
+        np.testing.assert_array_equal(it.new_labels, c18.mountain_car_expert(visited))
+        # no terminal state is labelled: the goal is absorbing and ends a rollout
+        assert not task.problem.is_terminal(visited).any()
+        previous = it.D
+    np.testing.assert_array_equal(result.sizes, [it.n_D for it in result.history])
+
+
+def test_each_fit_is_warm_started_bc_on_the_whole_aggregated_set(task, rng):
+    D0, theta0 = _start(task, rng)
+    result = task.dagger(4).run(D0, theta0, rng)
+    for before, it in zip(result.history, result.history[1:]):
+        np.testing.assert_allclose(it.theta, task.bc.optimize(it.D, before.theta), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(result.theta, result.history[-1].theta)
+
+
+def test_the_learner_drives_the_rollouts_with_the_books_zero_mixing(task, rng):
+    D0, theta0 = _start(task, rng)
+    result = task.dagger(3).run(D0, theta0, rng)
+    for it in result.history[1:]:
+        assert it.beta == 0.0 and it.expert_fraction == 0.0
+        assert np.all(it.sources[it.rollouts.active] == 0)
+    # the first learned policy is nearly uniform, so its actions disagree with the expert often
+    it = result.history[1]
+    taken, labels = it.rollouts.taken_actions(), it.new_labels
+    assert 0.2 < np.mean(taken == labels) < 0.6
+
+
+def test_rollouts_of_one_iteration_are_reproducible_and_match_the_learned_policy(task):
+    D0 = task.initial_data(np.random.default_rng(3))
+    theta = np.zeros((3, 7))
+    theta[2, 0] = theta[0, 1] = 8.0  # a sharp "accelerate in the direction of travel" policy
+    tau, sources = task.dagger(2).collect(theta, np.random.default_rng(5))
+    again, _ = task.dagger(2).collect(theta, np.random.default_rng(5))
+    np.testing.assert_array_equal(tau.states, again.states)
+    s, a = tau.visited_states(), tau.taken_actions()
+    moving = s[:, 1] != 0
+    assert np.mean(a[moving] == c18.mountain_car_expert(s[moving])) > 0.99
+    assert len(D0) == task.n_initial
+
+
+def test_final_policy_reaches_the_goal_from_the_valley(task):
+    """Fixed seed: the final policy succeeds in >= 95% of 200 valley rollouts of depth 300."""
+    rng = np.random.default_rng(20221)
+    D0, theta0 = _start(task, rng)
+    theta = task.dagger(8).optimize(D0, theta0, rng)
+    score = evaluate(task.problem, task.policy.sampler(theta), task.b, 200, 300, np.random.default_rng(7))
+    assert score.success_rate >= 0.95, score.success_rate
+    # the untrained policy (uniform) almost never makes it, so the test can fail
+    untrained = evaluate(task.problem, task.policy.sampler(theta0), task.b, 200, 300, np.random.default_rng(7))
+    assert untrained.success_rate < 0.2
+
+
+def test_nothing_passed_in_is_modified(task, rng):
+    D0, theta0 = _start(task, rng)
+    states, actions = np.array(D0.states), np.array(D0.actions)
+    theta = theta0.copy()
+    result = task.dagger(3).run((states, actions), theta, rng)
+    np.testing.assert_array_equal(states, D0.states)
+    np.testing.assert_array_equal(actions, D0.actions)
+    np.testing.assert_array_equal(theta, theta0)
+    assert len(result.D) > len(D0)
+
+
+def test_same_seed_same_result(task):
+    def run(seed):
+        rng = np.random.default_rng(seed)
+        D0, theta0 = _start(task, rng)
+        return task.dagger(3).optimize(D0, theta0, rng)
+
+    np.testing.assert_array_equal(run(11), run(11))
+    assert not np.array_equal(run(11), run(12))
+
+
+# ---------------------------------------------------------------- the paper's expert mixing
+def test_geometric_mixing_schedule():
+    mix = GeometricMixing(0.5)
+    assert [mix(k) for k in (1, 2, 3, 4)] == [1.0, 0.5, 0.25, 0.125]
+    assert GeometricMixing(0.0)(2) == 0.0
+    with pytest.raises(ValueError, match="p"):
+        GeometricMixing(1.0)
+    with pytest.raises(ValueError, match="p"):
+        GeometricMixing(-0.1)
+
+
+def test_expert_mixing_acts_as_the_expert_with_probability_beta(task, rng):
+    D0, theta0 = _start(task, rng)
+    result = task.dagger(4, beta=GeometricMixing(0.5)).run(D0, theta0, rng)
+    for it in result.history[1:]:
+        n = int(it.rollouts.active.sum())
+        assert it.beta == 0.5 ** (it.k - 1)
+        # binomial: within 4 standard errors of beta_k
+        assert abs(it.expert_fraction - it.beta) < 4 * np.sqrt(it.beta * (1 - it.beta) / n) + 1e-12
+        by_expert = it.sources[it.rollouts.active] == -1
+        np.testing.assert_array_equal(it.rollouts.taken_actions()[by_expert], it.new_labels[by_expert])
+    # beta = 1: every action is the expert's, i.e. behavioral cloning on expert rollouts
+    bc_like = task.dagger(2, beta=1.0).run(D0, theta0, rng).history[1]
+    assert bc_like.expert_fraction == 1.0
+    np.testing.assert_array_equal(bc_like.rollouts.taken_actions(), bc_like.new_labels)
+
+
+# --------------------------------------------------------------- a problem of another shape
+@dataclass(frozen=True)
+class Corridor:
+    """A 4-d, 2-action toy problem (CartPole's shape): push s[0] past +-1 to finish."""
+
+    state_dim = 4
+    n_actions = 2
+    noise: float = 0.01
+
+    def is_terminal(self, states):
+        return np.abs(np.asarray(states)[:, 0]) >= 1.0
+
+    def reward(self, states, actions):
+        return np.where(self.is_terminal(states), 0.0, -1.0)
+
+    def step(self, states, actions):
+        s = np.array(states, dtype=float)
+        s[:, 0] += np.where(np.asarray(actions) == 1, 0.1, -0.1)
+        s[:, 1:] *= 0.9
+        return s
+
+    def transition(self, states, actions, rng):
+        s = self.step(states, actions)
+        return s + rng.normal(0.0, self.noise, size=s.shape) * (1 - self.is_terminal(states))[:, None]
+
+
+def corridor_expert(states):
+    return (np.asarray(states)[:, 3] >= 0).astype(np.int64)  # push right when s[3] >= 0
+
+
+def test_dagger_and_smile_run_unchanged_on_a_two_action_four_dimensional_problem(rng):
+    problem = Corridor()
+    policy = c18.SoftmaxPolicy(lambda s: np.column_stack([np.ones(len(s)), s]), 2, 5)
+    bc = c18.BehavioralCloning(1.0, 30, policy.grad_log_pi)
+
+    def b(rng_, m):
+        s = rng_.normal(0.0, 0.2, size=(m, 4))
+        s[:, 0] = 0.0
+        return s
+
+    S0 = b(rng, 4)
+    D0 = Demonstrations(S0, corridor_expert(S0), 2)
+    dagger = DataSetAggregation(problem, bc, 3, 6, 40, b, corridor_expert, policy)
+    result = dagger.run(D0, np.zeros((2, 5)), rng)
+    assert result.theta.shape == (2, 5) and result.sizes[-1] > result.sizes[0]
+    Ps, thetas = SMILe(problem, bc, 3, 6, 40, b, 0.3, corridor_expert, policy).optimize(np.zeros((2, 5)), rng)
+    assert len(thetas) == 3 and np.isclose(Ps.sum(), 1.0)
+
+
+# ------------------------------------------------------------------------------ bad input
+def _dagger(task, **changes):
+    fields = dict(problem=task.problem, bc=task.bc, k_max=3, m=2, d=20, b=task.b,
+                  expert=c18.mountain_car_expert, policy=task.policy)
+    fields.update(changes)
+    return DataSetAggregation(**fields)
+
+
+@pytest.mark.parametrize("name", ["k_max", "m", "d"])
+@pytest.mark.parametrize("value", [0, -1, 2.5, "3", True, None])
+def test_sizes_must_be_positive_integers(task, name, value):
+    with pytest.raises(ValueError, match=name):
+        _dagger(task, **{name: value})
+
+
+def test_numpy_integers_are_accepted(task):
+    assert _dagger(task, k_max=np.int64(2)).k_max == 2
+
+
+@pytest.mark.parametrize(
+    "expert",
+    [
+        lambda s: np.full(len(s), 3),  # out of range
+        lambda s: np.full(len(s), -1),
+        lambda s: np.zeros(len(s) + 1, dtype=int),  # wrong length
+        lambda s: np.full(len(s), 0.5),  # not an index
+        lambda s: None,
+    ],
+)
+def test_an_expert_returning_invalid_actions_is_named(task, rng, expert):
+    D0, theta0 = _start(task, rng)
+    with pytest.raises(ValueError, match="expert"):
+        _dagger(task, expert=expert).run(D0, theta0, rng)
+
+
+def test_an_expert_invalid_only_while_mixed_in_is_named(task, rng):
+    D0, theta0 = _start(task, rng)
+    with pytest.raises(ValueError, match="expert"):
+        _dagger(task, expert=lambda s: np.full(len(s), 7), beta=0.5).collect(theta0, rng)
+
+
+@pytest.mark.parametrize(
+    "b",
+    [
+        lambda rng, m: np.zeros((m, 3)),  # wrong state dimension
+        lambda rng, m: np.zeros((m + 1, 2)),  # wrong number of states
+        lambda rng, m: np.full((m, 2), np.nan),
+        lambda rng, m: "valley",
+        lambda rng, m: None,
+    ],
+)
+def test_a_b_that_does_not_produce_states_is_named(task, rng, b):
+    D0, theta0 = _start(task, rng)
+    with pytest.raises(ValueError, match="b"):
+        _dagger(task, b=b).run(D0, theta0, rng)
+
+
+@pytest.mark.parametrize("b", [np.zeros((3, 2)), np.zeros((2, 5)), "valley", 3.0])
+def test_an_array_b_is_checked_at_construction(task, b):
+    with pytest.raises(ValueError, match="b"):
+        _dagger(task, b=b)
+
+
+def test_an_array_b_of_m_states_is_used_as_the_starts(task, rng):
+    starts = np.array([[-0.5, 0.0], [-0.4, 0.01]])
+    D0, theta0 = _start(task, rng)
+    result = _dagger(task, b=starts, k_max=2).run(D0, theta0, rng)
+    np.testing.assert_array_equal(result.history[1].rollouts.states[:, 0], starts)
+
+
+def test_other_bad_pieces_are_named(task, rng):
+    D0, theta0 = _start(task, rng)
+    with pytest.raises(TypeError, match="problem"):
+        _dagger(task, problem=object())
+    with pytest.raises(TypeError, match="bc"):
+        _dagger(task, bc=lambda D, theta: theta)
+    with pytest.raises(TypeError, match="expert"):
+        _dagger(task, expert=3)
+    with pytest.raises(TypeError, match="policy"):
+        _dagger(task, policy=lambda theta, s: s)
+    with pytest.raises(ValueError, match="beta"):
+        _dagger(task, beta=1.5)
+    with pytest.raises(TypeError, match="beta"):
+        _dagger(task, beta="often")
+    with pytest.raises(ValueError, match="beta"):
+        _dagger(task, beta=lambda k: 2.0).run(D0, theta0, rng)
+    with pytest.raises(TypeError, match="rng"):
+        _dagger(task).run(D0, theta0, 42)
+    with pytest.raises(ValueError, match="D"):
+        _dagger(task).run((np.zeros((0, 2)), np.zeros(0, dtype=int)), theta0, rng)
+    with pytest.raises(ValueError, match="D"):
+        _dagger(task).run((np.zeros((4, 3)), np.zeros(4, dtype=int)), theta0, rng)
+    with pytest.raises(ValueError, match="actions"):
+        _dagger(task).run((np.zeros((4, 2)), np.full(4, 5)), theta0, rng)
+    with pytest.raises(ValueError, match="theta"):
+        _dagger(task).run(D0, np.full((3, 7), np.nan), rng)
+
+
+def test_the_export_resolves():
+    assert c18.DataSetAggregation is DataSetAggregation
+    assert "Book: Algorithm 18.2" in DataSetAggregation.__doc__

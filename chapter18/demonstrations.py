@@ -87,6 +87,7 @@ def demonstration_arrays(D, name: str = "D") -> tuple[np.ndarray, np.ndarray]:
     Accepts ``Demonstrations`` or a (states, actions) pair. Checks: states (n, state_dim) finite,
     actions (n,) non-negative integers, n >= 1. The upper end of the action range is the
     policy's to check (it knows how many actions there are).
+    Book: the data set D of Algorithms 18.1 to 18.3.
     """
     if isinstance(D, Demonstrations):
         states, actions = D.states, D.actions

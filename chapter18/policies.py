@@ -32,19 +32,25 @@ __all__ = [
 
 
 def log_softmax(logits: np.ndarray) -> np.ndarray:
-    """Row-wise log-softmax by log-sum-exp (finite for logits as large as 1e300)."""
+    """Row-wise log-softmax by log-sum-exp (finite for logits as large as 1e300).
+
+    Book: the softmax policy of Exercise 18.1, in log space.
+    """
     z = logits - logits.max(axis=-1, keepdims=True)
     return z - np.log(np.exp(z).sum(axis=-1, keepdims=True))
 
 
 def softmax(logits: np.ndarray) -> np.ndarray:
-    """Row-wise softmax, computed stably."""
+    """Row-wise softmax, computed stably. Book: the softmax policy of Exercise 18.1."""
     z = np.exp(logits - logits.max(axis=-1, keepdims=True))
     return z / z.sum(axis=-1, keepdims=True)
 
 
 def sample_categorical(probs, rng: np.random.Generator) -> np.ndarray:
-    """One index per row of ``probs`` (n, k), by inverse transform with one uniform per row."""
+    """One index per row of ``probs`` (n, k), by inverse transform with one uniform per row.
+
+    Book: ``rand(Categorical(p))`` in Algorithms 18.2 and 18.3, vectorized over the rows.
+    """
     p = check_array("probs", probs, ndim=2)
     check_rng("rng", rng)
     if p.shape[1] == 0 or p.min(initial=0.0) < 0 or np.abs(p.sum(axis=1) - 1.0).max(initial=0.0) > 1e-8:

@@ -30,6 +30,7 @@ class Trajectories:
     ``actions`` (m, d): the action taken at each step, -1 once the rollout has ended.
     ``active`` (m, d): True where step t was taken from a non-terminal state.
     ``rewards`` (m, d): the reward of each step taken, 0 after the end.
+    Book: the trajectories of Algorithms 18.2 to 18.4's rollouts, stored as arrays.
     """
 
     states: np.ndarray

@@ -60,7 +60,10 @@ def cycle(i: int) -> dict:
 
 @contextlib.contextmanager
 def book_style() -> Iterator[None]:
-    """Context manager that applies ``book.mplstyle`` and restores the previous settings."""
+    """Context manager that applies ``book.mplstyle`` and restores the previous settings.
+
+    Book: the color cycle of the authors' notebook support code (no figure of its own).
+    """
     with mpl.rc_context():
         mpl.style.use(STYLE_FILE)
         yield

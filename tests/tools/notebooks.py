@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import re
 import sys
@@ -100,6 +101,7 @@ def execute(path: Path, timeout: int = 600) -> tuple[str, float, list[str]]:
     client = NotebookClient(
         nb,
         timeout=timeout,
+        startup_timeout=120,
         kernel_name="python3",
         allow_errors=True,
         resources={"metadata": {"path": str(path.parent)}},
@@ -169,12 +171,23 @@ def main(argv: list[str] | None = None) -> int:
                 failed = True
         return int(failed)
     paths = [p.resolve() for p in args.paths]
-    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        for name, seconds, found in pool.map(execute, paths):
+    if args.jobs <= 1 or len(paths) == 1:
+        results = map(execute, paths)
+        pool = None
+    else:
+        # "spawn", not fork: a forked worker inherits the parent's ZeroMQ and asyncio state,
+        # which made kernels hang or die now and then.
+        pool = ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn"))
+        results = pool.map(execute, paths)
+    try:
+        for name, seconds, found in results:
             print(f"{name:55s} {seconds:6.1f} s", flush=True)
             for p in found:
                 print(f"    {p}")
                 failed = True
+    finally:
+        if pool is not None:
+            pool.shutdown()
     return int(failed)
 
 

@@ -37,6 +37,11 @@ PHI_COLOR = COLORS["purple"]
 HULL_COLOR = "0.92"
 
 
+def _cross2(a: np.ndarray, b: np.ndarray) -> float:
+    # the z-component of a x b for plane vectors (np.cross on 2-vectors is deprecated)
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
 def convex_hull(points) -> np.ndarray:
     """Vertices of the convex hull of 2-d points, counter-clockwise (Andrew's monotone chain).
 
@@ -49,7 +54,7 @@ def convex_hull(points) -> np.ndarray:
     def half(pts):
         out: list[np.ndarray] = []
         for p in pts:  # a loop over hull candidates (a few dozen points)
-            while len(out) >= 2 and np.cross(out[-1] - out[-2], p - out[-2]) <= 0:
+            while len(out) >= 2 and _cross2(out[-1] - out[-2], p - out[-2]) <= 0:
                 out.pop()
             out.append(p)
         return out

@@ -21,7 +21,17 @@ def test_labels_follow_the_book():
         assert figures.spec(label).caption
 
 
-@pytest.mark.parametrize("label", [pytest.param(l, marks=pytest.mark.xdist_group(name=f"fig-{l}")) for l in LABELS])
+# One xdist group per figure module, so the figures of a module share its cached runs in one
+# worker; the exercise figures reuse the GAIL module's runs, so they go with it.
+SHARES_RUNS_WITH = {"chapter18.figures.exercises": "chapter18.figures.gail"}
+
+
+def _group(label: str) -> str:
+    module = figures.spec(label).module
+    return "fig-" + SHARES_RUNS_WITH.get(module, module)
+
+
+@pytest.mark.parametrize("label", [pytest.param(l, marks=pytest.mark.xdist_group(name=_group(l))) for l in LABELS])
 def test_figure_renders_to_the_committed_bytes(label):
     data = figures.render_bytes(label)
     assert data["png"].startswith(b"\x89PNG\r\n\x1a\n")

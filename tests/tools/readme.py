@@ -26,22 +26,34 @@ def gallery() -> str:
     return "\n".join(lines)
 
 
+BOOK_ITEM = re.compile(r"\b(Algorithm|Example|Figure|Exercise|Eq\.)\s+\(?(18\.\d+)\)?")
+KINDS = ("Algorithm", "Example", "Figure", "Exercise", "Eq.")
+
+
 def notebook_index() -> str:
-    rows = ["| notebook | what it covers |", "|---|---|"]
+    """One row per notebook: its title and the book items its explanations cite, in order."""
+    rows = ["| notebook | section | book items it cites |", "|---|---|---|"]
     for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
         nb = json.loads(path.read_text())
-        first = next((c for c in nb["cells"] if c["cell_type"] == "markdown"), None)
-        title = "".join(first["source"]).splitlines()[0].lstrip("# ").strip() if first else path.stem
-        rows.append(f"| [`{path.name}`](notebooks/{path.name}) | {title} |")
+        md = ["".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown"]
+        title = md[0].splitlines()[0].lstrip("# ").strip() if md else path.stem
+        cited: dict[str, set[str]] = {k: set() for k in KINDS}
+        for kind, number in BOOK_ITEM.findall("\n".join(md)):
+            cited[kind].add(number)
+        items = "; ".join(
+            f"{kind if kind != 'Eq.' else 'Eqs.'} {', '.join(sorted(n, key=lambda x: int(x.split('.')[1])))}"
+            for kind, n in cited.items() if n
+        )
+        rows.append(f"| [`{path.name}`](notebooks/{path.name}) | {title} | {items} |")
     return "\n".join(rows)
 
 
 def render(text: str) -> str:
     for name, body in (("gallery", gallery()), ("notebooks", notebook_index())):
-        pattern = re.compile(rf"(<!-- {name}:start -->\n).*?(\n<!-- {name}:end -->)", re.S)
+        pattern = re.compile(rf"(<!-- {name}:start -->\n).*?(<!-- {name}:end -->)", re.S)
         if not pattern.search(text):
             raise SystemExit(f"README.md has no <!-- {name}:start --> ... <!-- {name}:end --> markers")
-        text = pattern.sub(lambda m: m.group(1) + body + m.group(2), text)
+        text = pattern.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
     return text
 
 

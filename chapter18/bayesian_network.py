@@ -64,10 +64,19 @@ class DiscreteBayesianNetwork:
             object.__setattr__(self, "cpts", cpts)
 
     def card(self, name: str) -> int:
+        """The number of values of the variable ``name``.
+
+        Book: Figure 18.1 (a variable of the network).
+        """
+        if name not in self.names:
+            raise ValueError(f"name must be one of the variables {self.names}, got {name!r}")
         return self.cardinalities[self.names.index(name)]
 
     def n_parameters(self) -> int:
-        """Independent parameters: sum over variables of (card - 1) * prod(parent cards)."""
+        """Independent parameters: sum over variables of (card - 1) * prod(parent cards).
+
+        Book: Figure 18.1 (what the factored policy has to learn, chapter 4's count).
+        """
         return int(sum((self.card(n) - 1) * np.prod([self.card(p) for p in self.parents[n]]) for n in self.names))
 
     def _data(self, data) -> np.ndarray:
@@ -107,7 +116,10 @@ class DiscreteBayesianNetwork:
         return self.cpts
 
     def joint(self) -> np.ndarray:
-        """The full joint table, one axis per variable in ``names`` order (product of CPTs)."""
+        """The full joint table, one axis per variable in ``names`` order (product of CPTs).
+
+        Book: Figure 18.1's network as one table (chapter 3's product of conditionals).
+        """
         cpts = self._require_cpts()
         letters = string.ascii_letters
         if len(self.names) > len(letters):
@@ -149,7 +161,10 @@ class DiscreteBayesianNetwork:
         return table / total
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """n joint samples (n, n_vars) by ancestral sampling, vectorized over the samples."""
+        """n joint samples (n, n_vars) by ancestral sampling, vectorized over the samples.
+
+        Book: chapter 3's ancestral sampling, on Figure 18.1's network.
+        """
         cpts = self._require_cpts()
         check_rng("rng", rng)
         n = check_positive_int("n", n)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from chapter18._validation import (
+    check_actions,
     check_array,
     check_callable,
     check_positive_float,
@@ -112,20 +113,27 @@ class CostSensitiveClassification:
                 raise ValueError(f"cost must be a square matrix C[a_true, a_pred], got {C.shape}")
 
     def costs(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
-        """C(s, a_true, .) for each pair, shape (n, A)."""
+        """C(s, a_true, .) for each pair, shape (n, A).
+
+        Book: Exercise 18.2 (the cost C(s, a_true, a_pred)).
+        """
+        states = check_array("states", states, ndim=2)
         if callable(self.cost):
+            actions = check_actions("actions", actions, np.iinfo(np.int64).max, states.shape[0])
             C = check_array("cost(states, actions)", self.cost(states, actions), ndim=2)
         else:
             C = np.asarray(self.cost, dtype=float)
-            if actions.size and actions.max() >= C.shape[0]:
-                raise ValueError(f"actions must be indices below {C.shape[0]} (the cost matrix)")
+            actions = check_actions("actions", actions, C.shape[0], states.shape[0])
             C = C[actions]
         if C.shape[0] != actions.shape[0]:
             raise ValueError("cost must give one row of per-prediction costs per pair")
         return C
 
     def expected_cost(self, D, theta) -> float:
-        """J(theta): the mean expected cost of the policy's predictions on D."""
+        """J(theta): the mean expected cost of the policy's predictions on D.
+
+        Book: Exercise 18.2 (the objective the classifier minimizes).
+        """
         states, actions = _pairs(D)
         P = self.policy.probabilities(_theta(theta), states)
         return float((self.costs(states, actions) * P).sum(axis=1).mean())

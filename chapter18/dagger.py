@@ -186,6 +186,7 @@ class DataSetAggregation:
 
         Book: the caption of Algorithm 18.2 (0 for the book's DAgger).
         """
+        k = check_positive_int("k", k)
         if callable(self.beta):
             return check_probability(f"beta({k})", self.beta(k))
         return float(self.beta)

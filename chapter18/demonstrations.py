@@ -45,7 +45,10 @@ class Demonstrations:
         return int(self.states.shape[1])
 
     def append(self, states, actions) -> "Demonstrations":
-        """A new data set: these pairs followed by the given ones (the book's ``push!``)."""
+        """A new data set: these pairs followed by the given ones (the book's ``push!``).
+
+        Book: Algorithm 18.2's ``push!(D, (s, a))``, as a new data set.
+        """
         extra = Demonstrations(states, actions, self.n_actions)
         if len(extra) and extra.state_dim != self.state_dim:
             raise ValueError(
@@ -58,12 +61,24 @@ class Demonstrations:
         )
 
     def subset(self, index) -> "Demonstrations":
-        """The pairs at ``index`` (a slice, boolean mask or integer array)."""
-        return Demonstrations(self.states[index], self.actions[index], self.n_actions)
+        """The pairs at ``index`` (a slice, boolean mask or integer array).
+
+        Book: the data set D of Algorithms 18.1 to 18.3.
+        """
+        try:
+            states, actions = self.states[index], self.actions[index]
+        except IndexError as exc:
+            raise ValueError(
+                f"index must select pairs of this data set of {len(self)} ({exc})"
+            ) from None
+        return Demonstrations(states, actions, self.n_actions)
 
 
 def as_demonstrations(D, n_actions: int | None = None, name: str = "D") -> Demonstrations:
-    """Accept a ``Demonstrations`` or a ``(states, actions)`` pair; refuse an empty data set."""
+    """Accept a ``Demonstrations`` or a ``(states, actions)`` pair; refuse an empty data set.
+
+    Book: the data set D of Algorithms 18.1 to 18.3.
+    """
     if isinstance(D, Demonstrations):
         out = D
         if n_actions is not None and n_actions != D.n_actions:

@@ -155,7 +155,10 @@ class DrivingWidget:
         return sum(len(a) for _, a in self._runs) + len(self._actions)
 
     def demonstrations(self) -> Demonstrations:
-        """Every recorded pair (state, action), runs in order, as ``Demonstrations`` (n_actions 3)."""
+        """Every recorded pair (state, action), runs in order, as ``Demonstrations`` (n_actions 3).
+
+        Book: the data set D of Section 18.1, from your own driving.
+        """
         states, actions = [], []
         for run_states, run_actions in [*self._runs, (self._states, self._actions)]:
             states.extend(run_states[: len(run_actions)])
@@ -164,12 +167,18 @@ class DrivingWidget:
         return Demonstrations(S, np.array(actions, dtype=np.int64), 3)
 
     def trace(self) -> np.ndarray:
-        """The states of the current run so far, s_1 ... s_t, shape (t, 2)."""
+        """The states of the current run so far, s_1 ... s_t, shape (t, 2).
+
+        Book: Appendix F.4's mountain car (the states of your run).
+        """
         return np.array(self._states)
 
     # ----------------------------------------------------------------------------- actions
     def press(self, action: int) -> bool:
-        """Take one step with ``action`` (0, 1, 2) and record it; False if the run has ended."""
+        """Take one step with ``action`` (0, 1, 2) and record it; False if the run has ended.
+
+        Book: one step of Appendix F.4's dynamics, recorded as a pair of D (Section 18.1).
+        """
         a = int(check_actions("action", np.array([action]), 3, 1)[0])
         if self.finished:
             self._message = "This run has ended: press <b>new run</b> to drive again."
@@ -197,6 +206,7 @@ class DrivingWidget:
         """Click the action buttons in code, one click per action; return the clicks that moved the car.
 
         The picture is redrawn once, at the end.
+        Book: Section 18.1 (demonstrations given action by action).
         """
         acts = check_actions("actions", np.asarray(list(actions), dtype=np.int64), 3)
         moved = 0
@@ -212,6 +222,7 @@ class DrivingWidget:
         """Click the buttons as ``policy(states) -> actions`` says until the run ends; return the steps.
 
         ``mountain_car_expert`` drives like Example 18.1's expert. The picture is redrawn once.
+        Book: Section 18.1 (a scripted expert, e.g. Example 18.1's, at the controls).
         """
         check_callable("policy", policy)
         limit = self.max_steps if max_steps is None else check_positive_int("max_steps", max_steps)
@@ -224,7 +235,10 @@ class DrivingWidget:
         return moved
 
     def new_run(self) -> None:
-        """Back to the start for another run; the pairs recorded so far are kept."""
+        """Back to the start for another run; the pairs recorded so far are kept.
+
+        Book: Section 18.1 (another demonstration trajectory).
+        """
         if self._actions:
             self._runs.append((self._states, self._actions))
         self._states, self._actions = [self.start.copy()], []
@@ -234,7 +248,10 @@ class DrivingWidget:
         self._refresh()
 
     def clear(self) -> None:
-        """Forget every recorded pair and start over."""
+        """Forget every recorded pair and start over.
+
+        Book: Section 18.1 (start the data set D afresh).
+        """
         self._runs = []
         self._states, self._actions = [self.start.copy()], []
         self.play.playing = False
@@ -243,7 +260,10 @@ class DrivingWidget:
         self._refresh()
 
     def save(self, path=None) -> Path:
-        """Write the recorded pairs to ``path`` (default: the text box) as .csv or .npz; return it."""
+        """Write the recorded pairs to ``path`` (default: the text box) as .csv or .npz; return it.
+
+        Book: the data set D of Section 18.1, written to a file.
+        """
         target = self.path_text.value.strip() if path is None else path
         if self.n_pairs == 0:
             raise ValueError("nothing to save: no state-action pairs recorded yet")
@@ -266,7 +286,10 @@ class DrivingWidget:
 
     @contextlib.contextmanager
     def hold_redraw(self) -> Iterator[None]:
-        """Within this block clicks update the record but redraw the picture only at the end."""
+        """Within this block clicks update the record but redraw the picture only at the end.
+
+        Book: none (a drawing detail of the widget).
+        """
         self._hold_redraw += 1
         try:
             yield
@@ -324,7 +347,10 @@ class DrivingWidget:
         return sorted(dynamic, key=lambda a: a.get_zorder()) + [hill.title, phase.title]
 
     def figure(self):
-        """The current picture as a matplotlib Figure: the car on the hill, and the (x, v) trace."""
+        """The current picture as a matplotlib Figure: the car on the hill, and the (x, v) trace.
+
+        Book: Appendix F.4's mountain car and the (x, v) plane of Example 18.1.
+        """
         with book_style():
             self._moving_parts()
             for artist in (*self._dynamic, self._hill_ax.title, self._phase_ax.title):

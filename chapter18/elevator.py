@@ -115,7 +115,12 @@ def most_entropic(policies: dict[str, np.ndarray] | None = None) -> tuple[str, d
     policies = elevator_policies() if policies is None else policies
     if not isinstance(policies, dict) or not policies:
         raise TypeError("policies must be a non-empty dict name -> distribution")
-    H = {name: entropy(p) for name, p in policies.items()}
+    H = {}
+    for name, p in policies.items():
+        try:
+            H[name] = entropy(p)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"policies[{name!r}]: {exc}") from None
     return max(H, key=H.get), H
 
 
@@ -142,8 +147,6 @@ def max_entropy_distribution(Phi=None, mu=None, solver: str | None = None) -> np
     constraints raise ValueError naming ``mu``.
     Book: beyond Exercise 18.5 (the principle of maximum entropy, Section 18.5), our extension.
     """
-    import cvxpy as cp  # imported here: only this program needs it
-
     default = Phi is None
     Phi = elevator_features() if default else check_array("Phi", Phi, ndim=2)
     n, k = Phi.shape
@@ -154,6 +157,8 @@ def max_entropy_distribution(Phi=None, mu=None, solver: str | None = None) -> np
             raise ValueError("mu must be given with Phi (the feature expectations to match)")
         mu = ELEVATOR_TARGETS if default else np.zeros(0)
     mu = check_array("mu", mu, shape=(k,))
+    import cvxpy as cp  # imported here, after the checks: only this program needs it
+
     solver = cp.CLARABEL if solver is None else solver
     if solver not in cp.installed_solvers():
         raise ValueError(f"solver must be an installed cvxpy solver {cp.installed_solvers()}, got {solver!r}")

@@ -42,7 +42,7 @@ from chapter18._validation import (
     check_rng,
 )
 from chapter18.mountain_car import mountain_car_features
-from chapter18.policies import SoftmaxPolicy, softmax
+from chapter18.policies import SoftmaxPolicy, _softmax
 from chapter18.rollouts import Trajectories, rollout
 from chapter18.trust_region import TrustRegionStep, TrustRegionUpdate
 
@@ -114,6 +114,7 @@ class Discriminator:
 
         A network needs ``rng`` (its hidden units must differ); the output weights start at 0
         there too, so C = 1/2 everywhere at the start in both cases.
+        Book: Section 18.6 (the book does not say where phi starts).
         """
         if self.n_hidden == 0:
             return np.zeros(self.n_params)
@@ -126,9 +127,17 @@ class Discriminator:
 
     # ------------------------------------------------------------------------------- checks
     def check_phi(self, phi, name: str = "phi") -> np.ndarray:
+        """phi checked to shape (n_params,) and finite.
+
+        Book: the parameters phi of C_phi (Section 18.6).
+        """
         return check_array(name, phi, shape=(self.n_params,))
 
     def check_inputs(self, X, name: str = "X") -> np.ndarray:
+        """X checked to shape (n, n_inputs) and finite.
+
+        Book: the inputs x of C_phi (Section 18.6).
+        """
         X = check_array(name, X, ndim=2)
         if X.shape[1] != self.n_inputs:
             raise ValueError(f"{name} must have shape (n, {self.n_inputs}), got {X.shape}")
@@ -149,15 +158,24 @@ class Discriminator:
         return np.tanh(X @ W1.T + b1) @ w2 + c
 
     def logits(self, phi, X) -> np.ndarray:
-        """z_phi(x) for each row of X (n, n_inputs), shape (n,)."""
+        """z_phi(x) for each row of X (n, n_inputs), shape (n,).
+
+        Book: Section 18.6's C_phi before its sigmoid.
+        """
         return self._logits(self.check_phi(phi), self.check_inputs(X))
 
     def probability(self, phi, X) -> np.ndarray:
-        """C_phi(x) = P(from the learned policy | x), shape (n,)."""
+        """C_phi(x) = P(from the learned policy | x), shape (n,).
+
+        Book: C_phi(s, a) of Section 18.6.
+        """
         return _sigmoid(self.logits(phi, X))
 
     def log_probabilities(self, phi, X) -> tuple[np.ndarray, np.ndarray]:
-        """(log C_phi(x), log(1 - C_phi(x))), each (n,), both finite."""
+        """(log C_phi(x), log(1 - C_phi(x))), each (n,), both finite.
+
+        Book: the two logarithms of Eq. 18.19.
+        """
         z = self.logits(phi, X)
         return -_softplus(-z), -_softplus(z)
 
@@ -205,9 +223,15 @@ class Discriminator:
 
         1 means a perfect separation, 1/2 is chance (the policy passes for the expert); an input
         with C exactly 1/2 counts as half right.
+        Book: Section 18.6 (how well C_phi tells the pairs apart; the book reports none).
         """
-        zp = self.logits(phi, X_policy)
-        ze = self.logits(phi, X_expert)
+        phi = self.check_phi(phi)
+        Xp = self.check_inputs(X_policy, "X_policy")
+        Xe = self.check_inputs(X_expert, "X_expert")
+        if Xp.shape[0] == 0 or Xe.shape[0] == 0:
+            raise ValueError("X_policy and X_expert must each hold at least one input")
+        zp = self._logits(phi, Xp)
+        ze = self._logits(phi, Xe)
         right_p = (zp > 0).mean() + 0.5 * (zp == 0).mean()
         right_e = (ze < 0).mean() + 0.5 * (ze == 0).mean()
         return float(0.5 * (right_p + right_e))
@@ -222,6 +246,8 @@ class Discriminator:
         Xe = self.check_inputs(X_expert, "X_expert")
         alpha = check_positive_float("alpha", alpha)
         k_max = check_nonnegative_int("k_max", k_max)
+        if Xp.shape[0] == 0 or Xe.shape[0] == 0:
+            raise ValueError("X_policy and X_expert must each hold at least one input")
         for _ in range(k_max):
             phi = phi + alpha * self._gradient(phi, Xp, Xe)
         return phi
@@ -308,7 +334,10 @@ class StateActionPairs:
         return _pair_block(self.psi, self.n_features, self.absorbing, S, A, act)
 
     def pair_inputs(self, states, actions) -> np.ndarray:
-        """x = [psi(s, a), 0] for any pairs (not at the goal), (n, n_inputs): to map C_phi."""
+        """x = [psi(s, a), 0] for any pairs (not at the goal), (n, n_inputs): to map C_phi.
+
+        Book: the pairs (s, a) that C_phi(s, a) scores (Section 18.6).
+        """
         states = check_array("states", states, ndim=2)
         P = np.asarray(self.psi(states, actions), dtype=float)
         if P.shape != (states.shape[0], self.n_features):
@@ -318,7 +347,10 @@ class StateActionPairs:
         return np.column_stack([P, np.zeros(len(P))]) if self.absorbing else P
 
     def absorbing_input(self) -> np.ndarray:
-        """The input of a step spent at the absorbing goal, (1, n_inputs)."""
+        """The input of a step spent at the absorbing goal, (1, n_inputs).
+
+        Book: Section 18.6 (the absorbing goal is this project's, after Kostrikov et al.).
+        """
         if not self.absorbing:
             raise ValueError("absorbing_input needs inputs with absorbing=True")
         x = np.zeros((1, self.n_inputs))
@@ -513,7 +545,7 @@ class GAIL:
         policy = self.policy
         if isinstance(policy, SoftmaxPolicy):  # checked once here, not at every step
             theta = policy.check_theta(theta).copy()
-            probabilities = lambda states: softmax(policy.features(states) @ theta.T)  # noqa: E731
+            probabilities = lambda states: _softmax(policy.features(states) @ theta.T)  # noqa: E731
         else:
             probabilities = lambda states: np.asarray(policy.probabilities(theta, states))  # noqa: E731
 
@@ -543,8 +575,11 @@ class GAIL:
         a least-squares fit of G_t on [policy features f(s_t), t/d, (t/d)^2, 1].
         Book: the reward-to-go of Algorithm 12.5's surrogate, minus a baseline (Chapter 11).
         """
+        if not isinstance(trajectories, Trajectories):
+            raise TypeError("trajectories must be Trajectories (e.g. from GAIL.simulate)")
         act = trajectories.active
         m, d = act.shape
+        rewards = check_array("rewards", rewards, shape=(m, d))
         G = np.zeros((m, d + 1))
         for t in range(d - 1, -1, -1):  # a loop over time steps, vectorized over rollouts
             G[:, t] = rewards[:, t] + self.gamma * G[:, t + 1]
@@ -677,6 +712,8 @@ def run_mountain_car_gail(seed: int = 0, **settings) -> tuple[GAIL, Trajectories
     the uniform policy (theta = 0): returns (gail, D, result). Book: Section 18.6."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise TypeError(f"seed must be an integer, got {seed!r}")
+    if seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     rng = np.random.default_rng(seed)
     gail, D = mountain_car_gail(rng, **settings)
     result = gail.optimize(D, gail.policy.initial_theta(), rng=rng)

@@ -16,8 +16,14 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from chapter18._validation import check_array, check_positive_int, check_probability, check_rng
-from chapter18.mdp import DiscreteMDP
+from chapter18._validation import (
+    check_array,
+    check_nonnegative_int,
+    check_positive_int,
+    check_probability,
+    check_rng,
+)
+from chapter18.mdp import DiscreteMDP, _check_pairs
 
 __all__ = ["GRID_ACTION_NAMES", "GridWorld", "random_terrain"]
 
@@ -105,8 +111,12 @@ class GridWorld(DiscreteMDP):
         seed: int = 0,
         **kw,
     ) -> GridWorld:
-        """A grid with ``random_terrain`` (blocks of ``block`` cells) drawn from ``seed``."""
+        """A grid with ``random_terrain`` (blocks of ``block`` cells) drawn from ``seed``.
+
+        Book: none (a test problem of this project for Algorithm 18.6).
+        """
         phi_true = check_array("phi_true", phi_true, ndim=1, nonempty=True)
+        seed = check_nonnegative_int("seed", seed)
         terrain = random_terrain(n_rows, n_cols, phi_true.size, block, np.random.default_rng(seed))
         return cls(terrain, phi_true, **kw)
 
@@ -121,13 +131,19 @@ class GridWorld(DiscreteMDP):
         return tuple(self.terrain.shape)
 
     def features(self) -> np.ndarray:
-        """One-hot terrain features per state, (S, k): beta(s, a) = features()[s]."""
+        """One-hot terrain features per state, (S, k): beta(s, a) = features()[s].
+
+        Book: binary features beta(s, a) as Section 18.5 uses them, for this grid.
+        """
         k = self.phi_true.size
         return (self.terrain.ravel()[:, None] == np.arange(k)[None, :]).astype(float)
 
     def beta(self, states, actions) -> np.ndarray:
-        """beta(s, a), (n, k): the terrain one-hot of each state (the action is not used)."""
-        return self._F[np.asarray(states)]
+        """beta(s, a), (n, k): the terrain one-hot of each state (the action is not used).
+
+        Book: beta(s, a) of Algorithms 18.4 to 18.6.
+        """
+        return self._F[_check_pairs(states, actions, self.n_states, self.n_actions)[0]]
 
     @property
     def _F(self) -> np.ndarray:

@@ -463,7 +463,10 @@ class GymnasiumProblem:
         return self._model.action_names
 
     def make_env(self, **kwargs):
-        """A fresh Gymnasium environment of this id, keyword arguments and time limit."""
+        """A fresh Gymnasium environment of this id, keyword arguments and time limit.
+
+        Book: not in the book (a fresh Gymnasium environment).
+        """
         gym = _gymnasium()
         if self.env_id not in gym.registry:
             raise ValueError(
@@ -706,7 +709,10 @@ class GymnasiumAgent:
             raise TypeError(f"problem must be a GymnasiumProblem or None, got {type(self.problem).__name__}")
 
     def probabilities(self, observation) -> np.ndarray | None:
-        """The policy's action distribution for one observation, (n_actions,); None for a function."""
+        """The policy's action distribution for one observation, (n_actions,); None for a function.
+
+        Book: pi(a | s) of Algorithms 18.1 to 18.3, at one observation.
+        """
         state = self._state(observation)
         if self.theta is not None:
             p = self.policy.probabilities(self.theta, state)
@@ -723,7 +729,10 @@ class GymnasiumAgent:
         return obs[None, :]
 
     def act(self, observation) -> int:
-        """The action (a Python int, as Gymnasium's Discrete space wants) for one observation."""
+        """The action (a Python int, as Gymnasium's Discrete space wants) for one observation.
+
+        Book: the learned policy of Algorithms 18.1 to 18.3, acting in Gymnasium.
+        """
         p = self.probabilities(observation)
         if p is None:
             a = np.asarray(self.policy(self._state(observation)))

@@ -161,7 +161,7 @@ class HexWorld(DiscreteMDP):
         return len(self.hexes)
 
     def state_index(self, hex_) -> int:
-        """The state index of tile (i, j)."""
+        """The state index of tile (i, j). Book: Appendix F.1 (tiles in axial coordinates)."""
         key = (int(hex_[0]), int(hex_[1]))
         try:
             return self.hexes.index(key)
@@ -169,11 +169,17 @@ class HexWorld(DiscreteMDP):
             raise ValueError(f"hex_ {hex_} is not a tile of this map") from None
 
     def special_states(self) -> np.ndarray:
-        """Indices of the special tiles, in ``special`` order."""
+        """Indices of the special tiles, in ``special`` order.
+
+        Book: Appendix F.1 (the tiles with a reward).
+        """
         return np.array([self.hexes.index(h) for h in self.special], dtype=np.int64)
 
     def centers(self) -> np.ndarray:
-        """Cartesian centres of the tiles for drawing (pointy-top hexagons of unit radius), (n, 2)."""
+        """Cartesian centres of the tiles for drawing (pointy-top hexagons of unit radius), (n, 2).
+
+        Book: Appendix F.1 (for drawing the map).
+        """
         i, j = self.coords[:, 0], self.coords[:, 1]
         return np.stack([np.sqrt(3.0) * (i + 0.5 * j), 1.5 * j], axis=1)
 
@@ -181,6 +187,7 @@ class HexWorld(DiscreteMDP):
         """One binary indicator per tile, the terminal state all zeros: (S, n_tiles).
 
         A state-only feature map for maximum entropy IRL; beta(s, a) = tile_features()[s].
+        Book: Section 18.5 (a feature map for maximum entropy IRL on Appendix F.1's world).
         """
         F = np.zeros((self.n_states, self.n_tiles))
         F[np.arange(self.n_tiles), np.arange(self.n_tiles)] = 1.0

@@ -40,7 +40,7 @@ from chapter18.behavioral_cloning import BehavioralCloning
 from chapter18.dagger import DataSetAggregation
 from chapter18.demonstrations import Demonstrations
 from chapter18.mountain_car import MountainCar, mountain_car_expert, mountain_car_features
-from chapter18.policies import SoftmaxPolicy, softmax
+from chapter18.policies import SoftmaxPolicy, _softmax
 from chapter18.rollouts import Trajectories, rollout, sample_starts
 from chapter18.smile import SMILe, MixedPolicy
 
@@ -184,7 +184,7 @@ def evaluate_mixtures(
         component = np.minimum((cdf[tag] < u[:, None]).sum(axis=1), sizes[tag] - 1)
         index = offsets[tag] + component  # each row's theta
         if fast:
-            P = softmax(np.einsum("nf,naf->na", policy.feature_matrix(s), Theta[index]))
+            P = _softmax(np.einsum("nf,naf->na", policy.feature_matrix(s), Theta[index]))
             return sample_rows(P, rng_)
         actions = np.empty(s.shape[0], dtype=np.int64)
         for j in np.unique(index):
@@ -301,6 +301,7 @@ class ImitationTask:
 
     def learned(self, theta) -> MixedPolicy:
         """A single theta as a policy for ``evaluate_mixtures``. Book: Algorithm 18.2's πθ(θ, s)."""
+        theta = check_array("theta", theta, nonempty=True)
         return MixedPolicy.learned(self.policy, np.ones(1), [theta], self.n_actions)
 
     def evaluate(self, mixtures: Sequence[MixedPolicy], rng: np.random.Generator) -> list[Evaluation]:

@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from chapter18._validation import check_array, check_positive_int
-from chapter18.mdp import DiscreteMDP
+from chapter18.hex_world import HexWorld
+from chapter18.mdp import DiscreteMDP, _check_pairs
 
 __all__ = [
     "FOREST_LAKE_PHI",
@@ -107,11 +108,18 @@ class ForkedTrail(DiscreteMDP):
         return np.arange(self.n_forks) * (1 + 2 * self.branch_length)
 
     def beta(self, states, actions) -> np.ndarray:
-        """(in the forest, by the lake) of each state, (n, 2); binary; the action is not used."""
-        return self.state_features[np.asarray(states)]
+        """(in the forest, by the lake) of each state, (n, 2); binary; the action is not used.
+
+        Book: the binary features beta(s, a) of Section 18.4 (Figure 18.2's problem).
+        """
+        s, _ = _check_pairs(states, actions, self.n_states, self.n_actions)
+        return self.state_features[s]
 
     def fork_policy(self, choices) -> np.ndarray:
-        """The deterministic policy table (S, 2) taking branch ``choices[i]`` (0 forest, 1 lake) at fork i."""
+        """The deterministic policy table (S, 2) taking branch ``choices[i]`` (0 forest, 1 lake) at fork i.
+
+        Book: none (a deterministic policy on Figure 18.2's trail).
+        """
         c = np.asarray(choices)
         if c.shape != (self.n_forks,) or not np.isin(c, (0, 1)).all():
             raise ValueError(
@@ -126,6 +134,7 @@ class ForkedTrail(DiscreteMDP):
         """mu of all 2^n deterministic fork choices (gamma = 1: counts), shape (2^n, 2).
 
         Their convex hull is the set of feature expectations any policy can reach.
+        Book: Figure 18.2 (the feature expectations policies can reach).
         """
         n = self.n_forks
         choices = (np.arange(2**n)[:, None] >> np.arange(n)[None, :]) & 1  # (2^n, n)
@@ -186,8 +195,11 @@ class LaneChange(DiscreteMDP):
         )
 
     def beta(self, states, actions) -> np.ndarray:
-        """(open road ahead, no lane change) of each pair, (n, 2); binary."""
-        return self.feature_tensor[np.asarray(states), np.asarray(actions)]
+        """(open road ahead, no lane change) of each pair, (n, 2); binary.
+
+        Book: Exercise 18.3 (its two binary features).
+        """
+        return self.feature_tensor[_check_pairs(states, actions, self.n_states, self.n_actions)]
 
     def _one_way(self, action: int) -> np.ndarray:
         pi = np.zeros((self.n_states, 3))
@@ -196,15 +208,24 @@ class LaneChange(DiscreteMDP):
         return pi
 
     def right_only(self) -> np.ndarray:
-        """Leave the truck's lane to the right, otherwise keep the lane: policy table (S, 3)."""
+        """Leave the truck's lane to the right, otherwise keep the lane: policy table (S, 3).
+
+        Book: Exercise 18.3 (the right-only lane changer).
+        """
         return self._one_way(2)
 
     def left_only(self) -> np.ndarray:
-        """Leave the truck's lane to the left, otherwise keep the lane: policy table (S, 3)."""
+        """Leave the truck's lane to the left, otherwise keep the lane: policy table (S, 3).
+
+        Book: Exercise 18.3 (the left-only lane changer).
+        """
         return self._one_way(1)
 
     def lane_change_counts(self, pi, depth: int) -> dict[str, float]:
-        """Expected discounted numbers of left and right lane changes within ``depth`` steps."""
+        """Expected discounted numbers of left and right lane changes within ``depth`` steps.
+
+        Book: Exercise 18.3 (where the two policies differ although their mu agree).
+        """
         x_pi = self.discounted_visitation(pi, depth=depth)[:, None] * np.asarray(pi)
         lanes = np.arange(self.n_states)
         return {
@@ -232,6 +253,8 @@ def hex_margin_features(world):
     the walls": a reward constant over all states, terminal included, changes no policy.
     Book: Section 18.4 on the hex world of Appendix F.1 (the book gives no features for it).
     """
+    if not isinstance(world, HexWorld):
+        raise TypeError(f"world must be a HexWorld, got {type(world).__name__}")
     n = world.n_tiles
     F = np.zeros((world.n_states, world.n_actions, 4))
     for hex_, r in world.special.items():

@@ -18,7 +18,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from chapter18._validation import check_callable, check_states
+from chapter18._validation import (
+    check_actions,
+    check_array,
+    check_callable,
+    check_positive_int,
+    check_states,
+)
 from chapter18.demonstrations import Demonstrations
 from chapter18.mountain_car import MountainCar
 from chapter18.style import ACTION_COLORS, ACTION_MARKERS, COLORS, book_style
@@ -57,7 +63,10 @@ class LabellingWidget:
         self.states.setflags(write=False)
         self.context = None if context is None else check_states("context", context, 2).copy()
         self.expert = None if expert is None else check_callable("expert", expert)
-        self.figsize, self.dpi = figsize, dpi
+        size = check_array("figsize", figsize, shape=(2,))
+        if size.min() <= 0:
+            raise ValueError(f"figsize must be two positive sizes in inches, got {figsize!r}")
+        self.figsize, self.dpi = figsize, check_positive_int("dpi", dpi)
         self._labels: list[int] = []
         self._on_done: list[Callable] = []
 
@@ -146,8 +155,11 @@ class LabellingWidget:
                     f"{self.n - self.n_labelled} of {self.n} states have no label yet: press a button "
                     "for each, or pass fallback=an expert to label the rest"
                 )
-            rest = check_callable("fallback", fallback)(self.states[self.n_labelled :])
-            labels = np.concatenate([labels, np.asarray(rest, dtype=np.int64)])
+            rest_states = self.states[self.n_labelled :]
+            rest = check_callable("fallback", fallback)(rest_states)
+            n_rest, A = rest_states.shape[0], self.problem.n_actions
+            rest = check_actions("fallback(states)", rest, A, n_rest)
+            labels = np.concatenate([labels, rest])
         return Demonstrations(self.states, labels, self.problem.n_actions)
 
     def agreement(self) -> float | None:

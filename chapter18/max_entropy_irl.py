@@ -178,7 +178,10 @@ class MaximumEntropyIRL:
         return float(self.d if g == 1.0 else (1.0 - g**self.d) / (1.0 - g))
 
     def policy_table(self, theta) -> np.ndarray:
-        """P_pi(theta, a, s) for every pair in one call, checked, shape (S, A)."""
+        """P_pi(theta, a, s) for every pair in one call, checked, shape (S, A).
+
+        Book: Algorithm 18.6's P_pi(theta, a, s), for every pair at once.
+        """
         S, A = self.problem.n_states, self.problem.n_actions
         P = check_array("P_pi(theta, actions, states)", self.P_pi(theta, self._a_all, self._s_all))
         if P.shape != (S * A,):
@@ -191,7 +194,11 @@ class MaximumEntropyIRL:
         return P
 
     def reward_gradients(self, phi) -> np.ndarray:
-        """grad_R(phi, s, a) for every pair in one call, shape (S, A, k)."""
+        """grad_R(phi, s, a) for every pair in one call, shape (S, A, k).
+
+        Book: Algorithm 18.6's grad_R(phi, s, a), for every pair at once.
+        """
+        phi = check_array("phi", phi, ndim=1, nonempty=True)
         S, A = self.problem.n_states, self.problem.n_actions
         G = check_array("grad_R(phi, states, actions)", self.grad_R(phi, self._s_all, self._a_all))
         if G.ndim != 2 or G.shape[0] != S * A or G.shape[1] != phi.size:
@@ -214,7 +221,11 @@ class MaximumEntropyIRL:
         return mean / mean.sum()
 
     def expert_terms(self, D, phi) -> np.ndarray:
-        """sum over tau in D of sum_k gamma^(k-1) grad_R(phi, s_k, a_k), shape (k,) (vectorized)."""
+        """sum over tau in D of sum_k gamma^(k-1) grad_R(phi, s_k, a_k), shape (k,) (vectorized).
+
+        Book: the first term of Eq. 18.17 (Algorithm 18.6).
+        """
+        phi = check_array("phi", phi, ndim=1, nonempty=True)
         s, a, mask = _trajectory_arrays(D, self.problem.n_states, self.problem.n_actions)
         G = check_array("grad_R(phi, states, actions)", self.grad_R(phi, s[mask], a[mask]))
         if G.ndim != 2 or G.shape != (int(mask.sum()), phi.size):
@@ -241,7 +252,10 @@ class MaximumEntropyIRL:
         return self.expert_terms(D, phi) - n_D * c * model
 
     def expert_visitation(self, D) -> np.ndarray:
-        """The demonstrations' normalized discounted visitation (the counterpart of the book's b), (S,)."""
+        """The demonstrations' normalized discounted visitation (the counterpart of the book's b), (S,).
+
+        Book: Section 18.5 (the demonstrations' side of Eq. 18.18, for comparison).
+        """
         s, _a, mask = _trajectory_arrays(D, self.problem.n_states, self.problem.n_actions)
         w = np.broadcast_to(self.problem.gamma ** np.arange(s.shape[1]), s.shape)
         x = np.bincount(s[mask], weights=w[mask], minlength=self.problem.n_states)
@@ -261,7 +275,10 @@ class MaximumEntropyIRL:
 
     # -- the loop
     def iterates(self, D, phi, theta) -> Iterator[MaxEntIteration]:
-        """Yield the state after each of the k_max iterations (phi and theta not modified)."""
+        """Yield the state after each of the k_max iterations (phi and theta not modified).
+
+        Book: Algorithm 18.6, one iteration at a time.
+        """
         phi = check_array("phi", phi, ndim=1, nonempty=True).copy()
         _trajectory_arrays(D, self.problem.n_states, self.problem.n_actions)  # validate D once
         b_expert = self.expert_visitation(D)

@@ -26,7 +26,7 @@ from chapter18._validation import (
     check_positive_int,
     check_rng,
 )
-from chapter18.mdp import DiscreteMDP, DiscreteTrajectories, feature_table
+from chapter18.mdp import DiscreteMDP, DiscreteTrajectories, _check_gamma, feature_table
 
 __all__ = [
     "InverseReinforcementLearning",
@@ -169,6 +169,7 @@ def empirical_feature_expectations(D, beta: Callable, gamma: float) -> np.ndarra
     """
     states, actions = _trajectory_pairs(D)
     check_callable("beta", beta)
+    gamma = _check_gamma(gamma)
     m, d = actions.shape
     F = check_array("beta(states, actions)", beta(states.ravel(), actions.ravel()))
     if F.ndim != 2 or F.shape[0] != m * d:
@@ -228,6 +229,23 @@ class MaxMarginResult:
     stop_reason: str  # "margin" (t <= epsilon), "repeat" (RL returned a known mu) or "k_max"
     mu_E: np.ndarray = field(repr=False)
 
+    def __post_init__(self) -> None:
+        mu_E = _check_mu_E(self.mu_E)
+        mus = _check_mus(self.mus, mu_E.size)
+        lam = check_array("lam", self.lam, shape=(mus.shape[0],))
+        if lam.min() < 0 or abs(lam.sum() - 1.0) > 1e-8:
+            raise ValueError("lam must be mixture weights on the simplex (non-negative, sum 1)")
+        if len(self.thetas) != mus.shape[0]:
+            raise ValueError(
+                f"thetas must hold one policy per row of mus ({mus.shape[0]}), got {len(self.thetas)}"
+            )
+        if self.stop_reason not in ("margin", "repeat", "k_max"):
+            raise ValueError(
+                f"stop_reason must be 'margin', 'repeat' or 'k_max', got {self.stop_reason!r}"
+            )
+        for name, value in (("mu_E", mu_E), ("mus", mus), ("lam", lam)):
+            object.__setattr__(self, name, value)
+
     @property
     def converged(self) -> bool:
         """Whether the loop ended on the book's rule t <= epsilon."""
@@ -256,6 +274,7 @@ class MaxMarginResult:
 
         How close the policies found by each iteration can get to the expert (Eq. 18.7 solved
         on every prefix); non-increasing.
+        Book: Eq. 18.7 (Algorithm 18.5's calc_policy_mixture) on each prefix.
         """
         out = []
         for i in range(1, self.mus.shape[0] + 1):

@@ -41,6 +41,7 @@ from chapter18._validation import (
     check_array,
     check_callable,
     check_distribution,
+    check_nonnegative_float,
     check_nonnegative_int,
     check_positive_float,
     check_positive_int,
@@ -144,6 +145,20 @@ def _check_policy(pi, S: int, A: int, name: str = "pi", horizon: int | None = No
     if np.abs(arr.sum(axis=-1) - 1.0).max() > ROW_SUM_ATOL:
         raise ValueError(f"{name} rows pi(. | s) must sum to 1")
     return arr
+
+
+def _check_pairs(states, actions, n_states: int, n_actions: int) -> tuple[np.ndarray, np.ndarray]:
+    """Integer state and action indices of the same shape, each in range (for beta(s, a))."""
+    s, a = np.asarray(states), np.asarray(actions)
+    for name, arr, n in (("states", s, n_states), ("actions", a, n_actions)):
+        if not np.issubdtype(arr.dtype, np.integer) or (
+            arr.size and (arr.min() < 0 or arr.max() >= n)
+        ):
+            raise ValueError(f"{name} must be integer indices in {{0, ..., {n - 1}}}")
+    if s.shape != a.shape:
+        raise ValueError(f"actions must have the shape of states {s.shape}, got {a.shape}")
+    return s, a
+
 
 
 # --------------------------------------------------------------------------- unchecked kernels
@@ -267,6 +282,7 @@ def greedy_policy(Q, atol: float = 1e-9) -> np.ndarray:
     Qa = check_array("Q", Q)
     if Qa.ndim < 2 or Qa.shape[-1] < 1:
         raise ValueError(f"Q must have shape (..., S, A), got {Qa.shape}")
+    atol = check_nonnegative_float("atol", atol)
     best = Qa.max(axis=-1, keepdims=True)
     a = np.argmax(Qa >= best - atol, axis=-1)  # first action within atol of the best
     return (np.arange(Qa.shape[-1]) == a[..., None]).astype(float)
@@ -289,7 +305,10 @@ class TabularPolicy:
         check_positive_int("n_actions", self.n_actions)
 
     def table(self, theta, name: str = "theta") -> np.ndarray:
-        """theta checked as a policy table (S, A)."""
+        """theta checked as a policy table (S, A).
+
+        Book: the parameter theta of pi(theta, s) (Algorithms 18.4 to 18.6), a table.
+        """
         arr = check_array(name, theta)
         if arr.shape != (self.n_states, self.n_actions):
             raise ValueError(
@@ -299,7 +318,10 @@ class TabularPolicy:
         return _check_policy(arr, self.n_states, self.n_actions, name)
 
     def uniform(self) -> np.ndarray:
-        """The uniformly random policy, a starting theta."""
+        """The uniformly random policy, a starting theta.
+
+        Book: a starting theta for Algorithms 18.5 and 18.6.
+        """
         return np.full((self.n_states, self.n_actions), 1.0 / self.n_actions)
 
     def _states(self, states) -> np.ndarray:
@@ -318,7 +340,10 @@ class TabularPolicy:
         return _sample_rows(np.cumsum(P, axis=1)[s], rng)
 
     def probability(self, theta, actions, states) -> np.ndarray:
-        """P_pi(theta, a, s) = theta[s, a] for arrays of actions and states, shape (n,)."""
+        """P_pi(theta, a, s) = theta[s, a] for arrays of actions and states, shape (n,).
+
+        Book: P_pi(theta, a, s) of Algorithm 18.6.
+        """
         P = self.table(theta)
         s = self._states(states)
         a = np.asarray(actions)
@@ -344,6 +369,8 @@ def feature_table(
     Book: the feature map beta(s, a) of Algorithms 18.4 to 18.6, tabulated.
     """
     check_callable(name, beta)
+    n_states = check_positive_int("n_states", n_states)
+    n_actions = check_positive_int("n_actions", n_actions)
     s = np.repeat(np.arange(n_states), n_actions)
     a = np.tile(np.arange(n_actions), n_states)
     F = check_array(f"{name}(states, actions)", beta(s, a))
@@ -353,7 +380,9 @@ def feature_table(
             f"({s.size}, k), got {F.shape}"
         )
     if n_features is not None and F.shape[1] != n_features:
-        raise ValueError(f"{name} must return {n_features} features per pair, got {F.shape[1]}")
+        raise ValueError(
+            f"{name} must return n_features = {n_features} features per pair, got {F.shape[1]}"
+        )
     return F.reshape(n_states, n_actions, F.shape[1])
 
 
@@ -377,7 +406,10 @@ class DiscreteTrajectories:
         a = np.asarray(self.actions)
         if s.ndim != 2 or a.ndim != 2 or s.shape[0] != a.shape[0] or s.shape[1] != a.shape[1] + 1:
             raise ValueError("states must be (m, d+1) and actions (m, d)")
-        r = np.asarray(self.rewards, dtype=float)
+        for name, arr in (("states", s), ("actions", a)):
+            if not np.issubdtype(arr.dtype, np.integer) or (arr.size and arr.min() < 0):
+                raise ValueError(f"{name} must hold non-negative integer indices, got {arr.dtype}")
+        r = check_array("rewards", self.rewards)
         if r.shape != a.shape:
             raise ValueError("rewards must have the shape of actions, (m, d)")
         for arr in (s, a, r):
@@ -398,11 +430,17 @@ class DiscreteTrajectories:
         return self.m
 
     def pairs(self) -> tuple[np.ndarray, np.ndarray]:
-        """The (s_k, a_k) pairs, each (m, d)."""
+        """The (s_k, a_k) pairs, each (m, d).
+
+        Book: the pairs (s, a) of the trajectories tau in D.
+        """
         return self.states[:, :-1], self.actions
 
     def discounted_returns(self, gamma: float) -> np.ndarray:
-        """sum_k gamma^(k-1) R(s_k, a_k) of each trajectory, (m,)."""
+        """sum_k gamma^(k-1) R(s_k, a_k) of each trajectory, (m,).
+
+        Book: Eq. 18.9's discounted trajectory reward.
+        """
         return self.rewards @ (_check_gamma(gamma) ** np.arange(self.d))
 
 
@@ -471,20 +509,32 @@ class DiscreteMDP:
         return self._T2 if self.is_sparse else sp.csr_array(self._T2)
 
     def dense_T(self) -> np.ndarray:
-        """T as a dense (S, A, S) array (for small problems and tests)."""
+        """T as a dense (S, A, S) array (for small problems and tests).
+
+        Book: the transition model T of Chapter 7's MDP.
+        """
         T2 = self._T2.toarray() if self.is_sparse else self._T2
         return np.asarray(T2).reshape(self._S, self._A, self._S)
 
     def to_sparse(self) -> DiscreteMDP:
-        """The same MDP as a plain ``DiscreteMDP`` with T stored as a sparse (S*A, S) matrix."""
+        """The same MDP as a plain ``DiscreteMDP`` with T stored as a sparse (S*A, S) matrix.
+
+        Book: Chapter 7's MDP (the sparse storage is this project's, for large grids).
+        """
         return DiscreteMDP(sp.csr_array(self._T2), self.R, self.gamma, self.b)
 
     def to_dense(self) -> DiscreteMDP:
-        """The same MDP as a plain ``DiscreteMDP`` with a dense (S, A, S) T."""
+        """The same MDP as a plain ``DiscreteMDP`` with a dense (S, A, S) T.
+
+        Book: Chapter 7's MDP with T as an (S, A, S) array.
+        """
         return DiscreteMDP(self.dense_T(), self.R, self.gamma, self.b)
 
     def with_reward(self, R) -> DiscreteMDP:
-        """The same dynamics (and b) with another reward, shape (S, A) or (S,)."""
+        """The same dynamics (and b) with another reward, shape (S, A) or (S,).
+
+        Book: the RL steps of Algorithms 18.5 and 18.6 (same dynamics, another reward).
+        """
         return DiscreteMDP(self.T, R, self.gamma, self.b)
 
     # -- argument helpers
@@ -507,7 +557,10 @@ class DiscreteMDP:
         return self._reward(R) + self.gamma * _expected_next(self._T2, V, self._S, self._A)
 
     def policy_transition(self, pi):
-        """P_pi(s' | s) = sum_a pi(a | s) T(s' | s, a), (S, S): dense, or CSR if T is sparse."""
+        """P_pi(s' | s) = sum_a pi(a | s) T(s' | s, a), (S, S): dense, or CSR if T is sparse.
+
+        Book: the transition matrix under a policy, as in Eq. 7.10 (Chapter 7).
+        """
         pi = self._policy(pi)
         if pi.ndim != 2:
             raise ValueError("pi must be a stationary policy table (S, A) here")
@@ -702,7 +755,10 @@ class DiscreteMDP:
 
     # -- sampling
     def sample_next_states(self, states, actions, rng: np.random.Generator) -> np.ndarray:
-        """s' ~ T(. | s, a) for arrays of states and actions (n,), vectorized (sparse or dense)."""
+        """s' ~ T(. | s, a) for arrays of states and actions (n,), vectorized (sparse or dense).
+
+        Book: s' ~ T(. | s, a), as the rollouts of Algorithm 18.4 sample it.
+        """
         check_rng("rng", rng)
         s = self._check_indices("states", states, self._S)
         a = self._check_indices("actions", actions, self._A)
@@ -738,7 +794,7 @@ class DiscreteMDP:
         return arr.astype(np.int64, copy=False)
 
     def sample_starts(self, m: int, rng: np.random.Generator, b=None) -> np.ndarray:
-        """m start states s ~ b, shape (m,)."""
+        """m start states s ~ b, shape (m,). Book: s ~ b, the start of Algorithm 18.4's rollouts."""
         m = check_positive_int("m", m)
         check_rng("rng", rng)
         b = self._initial(b)
@@ -820,7 +876,10 @@ class DynamicProgrammingRL:
         return feature_table(self.beta, self.problem.n_states, self.problem.n_actions)
 
     def reward(self, phi) -> np.ndarray:
-        """R_phi(s, a) = phi . beta(s, a), (S, A)."""
+        """R_phi(s, a) = phi . beta(s, a), (S, A).
+
+        Book: R_phi(s, a) = phi . beta(s, a) of Algorithms 18.5 and 18.6.
+        """
         F = self.features
         phi = check_array("phi", phi, shape=(F.shape[2],))
         return F @ phi

@@ -94,20 +94,29 @@ class MountainCar:
         return cls(goal=0.5, goal_velocity=0.0, zero_speed_at_left_wall=True, clamp_speed_first=True)
 
     def with_noise(self, noise_std: float) -> "MountainCar":
-        """A copy with another transition noise (0 makes ``transition`` deterministic)."""
+        """A copy with another transition noise (0 makes ``transition`` deterministic).
+
+        Book: Appendix F.4 (the noise of its stochastic transition).
+        """
         return replace(self, noise_std=check_nonnegative_float("noise_std", noise_std))
 
     # ----------------------------------------------------------------------------------- checks
     def check_states(self, states, name: str = "states") -> np.ndarray:
-        """States as a float array (n, 2), finite (no bounds check: see ``in_bounds``)."""
+        """States as a float array (n, 2), finite (no bounds check: see ``in_bounds``).
+
+        Book: the states (x, v) of Appendix F.4.
+        """
         return check_states(name, states, 2)
 
     def check_actions(self, actions, n: int, name: str = "actions") -> np.ndarray:
-        """Action indices as int64 (n,), each in {0, 1, 2}."""
+        """Action indices as int64 (n,), each in {0, 1, 2}.
+
+        Book: the actions a in {-1, 0, +1} of Appendix F.4, as indices.
+        """
         return check_actions(name, actions, 3, n)
 
     def in_bounds(self, states) -> np.ndarray:
-        """Whether each state lies in the state box, shape (n,)."""
+        """Whether each state lies in the state box, shape (n,). Book: Appendix F.4's state box."""
         s = self.check_states(states)
         return (
             (s[:, 0] >= self.x_min) & (s[:, 0] <= self.x_max)
@@ -116,13 +125,22 @@ class MountainCar:
 
     # --------------------------------------------------------------------------------- dynamics
     def is_terminal(self, states) -> np.ndarray:
-        """Whether each state is at the (absorbing) goal, shape (n,)."""
+        """Whether each state is at the (absorbing) goal, shape (n,).
+
+        Book: Appendix F.4's goal x >= 0.6.
+        """
         s = self.check_states(states)
         return (s[:, 0] >= self.goal) & (s[:, 1] >= self.goal_velocity)
 
     def reward(self, states, actions=None) -> np.ndarray:
-        """R(s) = -1 before the goal, 0 at the goal (the action does not matter), shape (n,)."""
-        return np.where(self.is_terminal(states), 0.0, -1.0)
+        """R(s) = -1 before the goal, 0 at the goal (the action does not matter), shape (n,).
+
+        Book: Appendix F.4's reward.
+        """
+        done = self.is_terminal(states)
+        if actions is not None:  # unused, but a wrong one is still refused
+            self.check_actions(actions, done.shape[0])
+        return np.where(done, 0.0, -1.0)
 
     def _step(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         x, v = s[:, 0], s[:, 1]
@@ -189,7 +207,10 @@ class MountainCar:
 
     # ---------------------------------------------------------------------------------- drawing
     def height(self, x) -> np.ndarray:
-        """The hill's profile y = sin(3x), the potential whose slope gives the cos(3x) pull."""
+        """The hill's profile y = sin(3x), the potential whose slope gives the cos(3x) pull.
+
+        Book: Appendix F.4 (the hill the dynamics describe).
+        """
         return np.sin(3.0 * check_array("x", x))
 
 

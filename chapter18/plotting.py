@@ -43,14 +43,20 @@ UNCOVERED_COLOR = "#CFE8F7"  # light blue: no training data (as Example 18.1's c
 
 
 def new_figure(width: float, height: float, nrows: int = 1, ncols: int = 1, **subplot_kw):
-    """A pyplot-free ``Figure`` with a grid of axes (constrained layout)."""
+    """A pyplot-free ``Figure`` with a grid of axes (constrained layout).
+
+    Book: none (figure plumbing).
+    """
     fig = Figure(figsize=(width, height), layout="constrained")
     axes = fig.subplots(nrows, ncols, squeeze=False, **subplot_kw)
     return fig, axes
 
 
 def phase_axes(ax: Axes, problem: MountainCar | None = None) -> Axes:
-    """Label and bound an axes as the (x, v) state plane of the mountain car."""
+    """Label and bound an axes as the (x, v) state plane of the mountain car.
+
+    Book: the (x, v) plane of Examples 18.1, 18.3 and 18.4.
+    """
     problem = problem or MountainCar()
     ax.set_xlim(problem.x_min, problem.x_max)
     ax.set_ylim(problem.v_min, problem.v_max)
@@ -61,7 +67,10 @@ def phase_axes(ax: Axes, problem: MountainCar | None = None) -> Axes:
 
 
 def state_grid(problem: MountainCar | None = None, resolution: int = 101) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A regular grid over the state box: (X, V) meshes and the states (resolution^2, 2)."""
+    """A regular grid over the state box: (X, V) meshes and the states (resolution^2, 2).
+
+    Book: the (x, v) plane of Examples 18.1, 18.3 and 18.4.
+    """
     problem = problem or MountainCar()
     xs = np.linspace(problem.x_min, problem.x_max, resolution)
     vs = np.linspace(problem.v_min, problem.v_max, resolution)
@@ -70,7 +79,10 @@ def state_grid(problem: MountainCar | None = None, resolution: int = 101) -> tup
 
 
 def action_legend(ax: Axes, loc: str = "upper left", actions=(0, 1, 2), **kw) -> None:
-    """A legend of the action colors and markers."""
+    """A legend of the action colors and markers.
+
+    Book: the actions of Appendix F.4, as the chapter's figures color them.
+    """
     handles = [
         Line2D([], [], color=ACTION_COLORS[a], marker=ACTION_MARKERS[a], linestyle="none", label=ACTION_LABELS[a])
         for a in actions
@@ -79,7 +91,10 @@ def action_legend(ax: Axes, loc: str = "upper left", actions=(0, 1, 2), **kw) ->
 
 
 def draw_pairs(ax: Axes, states, actions, size: float = 8.0, alpha: float = 0.8, legend: bool = True):
-    """Scatter state-action pairs in the (x, v) plane, colored and marked by action."""
+    """Scatter state-action pairs in the (x, v) plane, colored and marked by action.
+
+    Book: the demonstrations of Example 18.1.
+    """
     states = np.asarray(states, dtype=float)
     actions = np.asarray(actions)
     artists = []
@@ -96,7 +111,10 @@ def draw_pairs(ax: Axes, states, actions, size: float = 8.0, alpha: float = 0.8,
 
 
 def draw_trajectory_lines(ax: Axes, trajectories, color: str = "0.55", linewidth: float = 0.6, alpha: float = 0.7):
-    """Thin lines through each rollout's states, up to where it ended."""
+    """Thin lines through each rollout's states, up to where it ended.
+
+    Book: the rollouts of Examples 18.3 and 18.4.
+    """
     lines = []
     for i in range(trajectories.m):
         n = int(trajectories.steps[i]) + 1
@@ -113,7 +131,10 @@ def draw_action_probability(
     resolution: int = 101,
     colorbar: bool = True,
 ):
-    """Shade the (x, v) plane by pi(action | s); ``probabilities`` maps states to (n, 3)."""
+    """Shade the (x, v) plane by pi(action | s); ``probabilities`` maps states to (n, 3).
+
+    Book: the policy maps of Examples 18.3 and 18.4.
+    """
     problem = problem or MountainCar()
     X, V, S = state_grid(problem, resolution)
     P = np.asarray(probabilities(S))[:, action].reshape(X.shape)
@@ -126,7 +147,10 @@ def draw_action_probability(
 
 
 def draw_binned_policy(ax: Axes, policy: DiscreteConditionalPolicy, action: int = 2, colorbar: bool = True):
-    """Draw a tabular policy bin by bin: pi(action | bin), uncovered bins in light blue, hatched."""
+    """Draw a tabular policy bin by bin: pi(action | bin), uncovered bins in light blue, hatched.
+
+    Book: Example 18.1's binned policy.
+    """
     b = policy.binning
     if b.state_dim != 2:
         raise ValueError("draw_binned_policy draws two-dimensional binnings only")
@@ -147,7 +171,10 @@ def draw_binned_policy(ax: Axes, policy: DiscreteConditionalPolicy, action: int 
 
 
 def draw_hill(ax: Axes, problem: MountainCar | None = None, color: str = "0.35"):
-    """The hill y = sin(3x) over the position range, with the goal marked."""
+    """The hill y = sin(3x) over the position range, with the goal marked.
+
+    Book: Appendix F.4's mountain car.
+    """
     problem = problem or MountainCar()
     xs = np.linspace(problem.x_min, problem.x_max, 300)
     ys = np.sin(3 * xs)
@@ -164,7 +191,10 @@ def draw_hill(ax: Axes, problem: MountainCar | None = None, color: str = "0.35")
 
 
 def draw_car(ax: Axes, x: float, v: float = 0.0, color: str = COLORS["purple"], arrow_scale: float = 4.0):
-    """The car at position x on the hill, with an arrow for its velocity along the slope."""
+    """The car at position x on the hill, with an arrow for its velocity along the slope.
+
+    Book: Appendix F.4's mountain car.
+    """
     y = float(np.sin(3 * x))
     car = ax.plot([x], [y + 0.06], marker="o", markersize=14, color=color, zorder=4)[0]
     slope = 3 * np.cos(3 * x)

@@ -17,6 +17,7 @@ from chapter18._validation import (
     check_array,
     check_callable,
     check_nonnegative_float,
+    check_nonnegative_int,
     check_positive_int,
     check_rng,
 )
@@ -31,19 +32,36 @@ __all__ = [
 ]
 
 
+def _check_logits(logits) -> np.ndarray:
+    z = check_array("logits", logits)
+    if z.ndim == 0 or z.shape[-1] == 0:
+        raise ValueError(f"logits must hold at least one entry on the last axis, got shape {z.shape}")
+    return z
+
+
+# Unchecked kernels, for logits the package computed itself from checked inputs (these run at
+# every step of every rollout); the public functions below check their argument first.
+def _log_softmax(logits: np.ndarray) -> np.ndarray:
+    z = logits - logits.max(axis=-1, keepdims=True)
+    return z - np.log(np.exp(z).sum(axis=-1, keepdims=True))
+
+
+def _softmax(logits: np.ndarray) -> np.ndarray:
+    z = np.exp(logits - logits.max(axis=-1, keepdims=True))
+    return z / z.sum(axis=-1, keepdims=True)
+
+
 def log_softmax(logits: np.ndarray) -> np.ndarray:
     """Row-wise log-softmax by log-sum-exp (finite for logits as large as 1e300).
 
     Book: the softmax policy of Exercise 18.1, in log space.
     """
-    z = logits - logits.max(axis=-1, keepdims=True)
-    return z - np.log(np.exp(z).sum(axis=-1, keepdims=True))
+    return _log_softmax(_check_logits(logits))
 
 
 def softmax(logits: np.ndarray) -> np.ndarray:
     """Row-wise softmax, computed stably. Book: the softmax policy of Exercise 18.1."""
-    z = np.exp(logits - logits.max(axis=-1, keepdims=True))
-    return z / z.sum(axis=-1, keepdims=True)
+    return _softmax(_check_logits(logits))
 
 
 def sample_categorical(probs, rng: np.random.Generator) -> np.ndarray:
@@ -83,14 +101,21 @@ class SoftmaxPolicy:
         return (self.n_actions, self.n_features)
 
     def initial_theta(self) -> np.ndarray:
-        """All-zero parameters: the uniform policy."""
+        """All-zero parameters: the uniform policy. Book: Example 18.3 (the first policy)."""
         return np.zeros(self.theta_shape)
 
     def check_theta(self, theta, name: str = "theta") -> np.ndarray:
+        """theta checked to shape (n_actions, n_features) and finite.
+
+        Book: the parameters theta of Exercise 18.1's softmax policy.
+        """
         return check_array(name, theta, shape=self.theta_shape)
 
     def feature_matrix(self, states) -> np.ndarray:
-        """f(s) for each state, validated to shape (n, n_features) and finite."""
+        """f(s) for each state, validated to shape (n, n_features) and finite.
+
+        Book: the features f(s) of Example 18.3.
+        """
         if isinstance(states, (str, bytes)) or states is None:
             raise TypeError("states must be an array of states")
         arr = check_array("states", states)
@@ -104,28 +129,46 @@ class SoftmaxPolicy:
         return F
 
     def logits(self, theta, states) -> np.ndarray:
-        """theta_a . f(s) for every state and action, shape (n, n_actions)."""
+        """theta_a . f(s) for every state and action, shape (n, n_actions).
+
+        Book: Exercise 18.1's softmax policy before normalization.
+        """
         return self.feature_matrix(states) @ self.check_theta(theta).T
 
     def log_probabilities(self, theta, states) -> np.ndarray:
-        """log pi_theta(a | s), shape (n, n_actions)."""
-        return log_softmax(self.logits(theta, states))
+        """log pi_theta(a | s), shape (n, n_actions).
+
+        Book: the terms of Eq. 18.1's log likelihood.
+        """
+        return _log_softmax(self.logits(theta, states))
 
     def probabilities(self, theta, states) -> np.ndarray:
-        """pi_theta(. | s), shape (n, n_actions), rows summing to 1."""
-        return softmax(self.logits(theta, states))
+        """pi_theta(. | s), shape (n, n_actions), rows summing to 1.
+
+        Book: Exercise 18.1's softmax policy.
+        """
+        return _softmax(self.logits(theta, states))
 
     def sample(self, theta, states, rng: np.random.Generator) -> np.ndarray:
-        """One action index per state, a ~ pi_theta(. | s)."""
+        """One action index per state, a ~ pi_theta(. | s).
+
+        Book: a ~ pi_theta(. | s), as Algorithms 18.2 and 18.3 draw it.
+        """
         return sample_categorical(self.probabilities(theta, states), rng)
 
     def sampler(self, theta) -> Callable[[np.ndarray, np.random.Generator], np.ndarray]:
-        """The policy with theta fixed, as an ``act(states, rng)`` callable for rollouts."""
+        """The policy with theta fixed, as an ``act(states, rng)`` callable for rollouts.
+
+        Book: pi_theta as the rollouts of Algorithms 18.2 and 18.3 use it.
+        """
         theta = self.check_theta(theta).copy()
         return lambda states, rng: self.sample(theta, states, rng)
 
     def log_likelihood(self, theta, states, actions) -> float:
-        """Sum over the pairs of log pi_theta(a | s): the log of Eq. 18.1's product."""
+        """Sum over the pairs of log pi_theta(a | s): the log of Eq. 18.1's product.
+
+        Book: Eq. 18.1, in log form.
+        """
         logp = self.log_probabilities(theta, states)
         a = check_actions("actions", actions, self.n_actions, logp.shape[0])
         return float(logp[np.arange(a.shape[0]), a].sum())
@@ -135,10 +178,11 @@ class SoftmaxPolicy:
 
         d/d theta_b log pi(a | s) = (1[a = b] - pi(b | s)) f(s). Argument order (theta, a, s) as
         the book's ``∇logπ(θ, a, s)``, vectorized over pairs.
+        Book: the gradient that Algorithm 18.1 takes.
         """
         F = self.feature_matrix(states)
         a = check_actions("actions", actions, self.n_actions, F.shape[0])
-        residual = -softmax(F @ self.check_theta(theta).T)
+        residual = -_softmax(F @ self.check_theta(theta).T)
         residual[np.arange(a.shape[0]), a] += 1.0
         return residual[:, :, None] * F[:, None, :]
 
@@ -177,11 +221,20 @@ class StateBinning:
         return len(self.n_bins)
 
     def edges(self, dim: int) -> np.ndarray:
-        """The n_bins[dim] + 1 bin edges along dimension ``dim``."""
+        """The n_bins[dim] + 1 bin edges along dimension ``dim``.
+
+        Book: Example 18.1 (the bins of position and speed).
+        """
+        dim = check_nonnegative_int("dim", dim)
+        if dim >= self.state_dim:
+            raise ValueError(f"dim must be a state dimension in 0..{self.state_dim - 1}, got {dim}")
         return np.linspace(self.low[dim], self.high[dim], self.n_bins[dim] + 1)
 
     def multi_index(self, states) -> np.ndarray:
-        """Per-dimension bin indices, shape (n, state_dim)."""
+        """Per-dimension bin indices, shape (n, state_dim).
+
+        Book: Example 18.1 (the bins of position and speed).
+        """
         s = check_array("states", states, ndim=2)
         if s.shape[1] != self.state_dim:
             raise ValueError(f"states must have shape (n, {self.state_dim}), got shape {s.shape}")
@@ -190,11 +243,17 @@ class StateBinning:
         return np.clip(idx, 0, bins - 1)
 
     def index(self, states) -> np.ndarray:
-        """Flat cell index of each state (row-major over dimensions), shape (n,)."""
+        """Flat cell index of each state (row-major over dimensions), shape (n,).
+
+        Book: Example 18.1 (the discrete state of the tabular policy).
+        """
         return np.ravel_multi_index(self.multi_index(states).T, self.n_bins)
 
     def centers(self) -> np.ndarray:
-        """The centre of every cell, in flat-index order, shape (n_cells, state_dim)."""
+        """The centre of every cell, in flat-index order, shape (n_cells, state_dim).
+
+        Book: Example 18.1 (the bins of position and speed).
+        """
         mids = [0.5 * (e[1:] + e[:-1]) for e in (self.edges(d) for d in range(self.state_dim))]
         grids = np.meshgrid(*mids, indexing="ij")
         return np.stack([g.ravel() for g in grids], axis=1)
@@ -231,7 +290,10 @@ class DiscreteConditionalPolicy:
 
     @classmethod
     def fit(cls, binning: StateBinning, states, actions, n_actions: int, pseudocount: float = 0.0):
-        """Count N(s, a) over the demonstrations (states (n, d), action indices (n,))."""
+        """Count N(s, a) over the demonstrations (states (n, d), action indices (n,)).
+
+        Book: Eq. 18.1's maximum likelihood estimate for the discrete model (Example 18.1).
+        """
         n_actions = check_positive_int("n_actions", n_actions)
         if not isinstance(binning, StateBinning):
             raise TypeError("binning must be a StateBinning")
@@ -264,17 +326,29 @@ class DiscreteConditionalPolicy:
         return float(self.covered_cells.mean())
 
     def covered(self, states) -> np.ndarray:
-        """Whether each state falls in a cell with data, shape (n,)."""
+        """Whether each state falls in a cell with data, shape (n,).
+
+        Book: Example 18.1 (the bins the demonstrations reach).
+        """
         return self.covered_cells[self.binning.index(states)]
 
     def probabilities(self, states) -> np.ndarray:
-        """pi(. | s) of each state's cell, shape (n, n_actions)."""
+        """pi(. | s) of each state's cell, shape (n, n_actions).
+
+        Book: Example 18.1's binned policy pi(a | s).
+        """
         return self.table[self.binning.index(states)]
 
     def sample(self, states, rng: np.random.Generator) -> np.ndarray:
-        """One action per state, a ~ pi(. | s)."""
+        """One action per state, a ~ pi(. | s).
+
+        Book: a ~ pi(. | s), as Algorithms 18.2 and 18.3 draw it.
+        """
         return sample_categorical(self.probabilities(states), rng)
 
     def sampler(self) -> Callable[[np.ndarray, np.random.Generator], np.ndarray]:
-        """This policy as an ``act(states, rng)`` callable for rollouts."""
+        """This policy as an ``act(states, rng)`` callable for rollouts.
+
+        Book: the policy as the rollouts of Algorithms 18.2 and 18.3 use it.
+        """
         return self.sample

@@ -15,7 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chapter18._validation import check_actions, check_positive_int, check_rng, check_states
+from chapter18._validation import (
+    check_actions,
+    check_array,
+    check_positive_int,
+    check_rng,
+    check_states,
+)
 
 __all__ = ["Trajectories", "rollout", "sample_starts"]
 
@@ -37,6 +43,26 @@ class Trajectories:
     actions: np.ndarray
     active: np.ndarray
     rewards: np.ndarray
+
+    def __post_init__(self) -> None:
+        states = check_array("states", self.states, ndim=3)
+        m, d = states.shape[0], states.shape[1] - 1
+        actions = np.asarray(self.actions)
+        if actions.shape != (m, d) or not np.issubdtype(actions.dtype, np.integer):
+            raise ValueError(
+                f"actions must be integer action indices of shape (m, d) = ({m}, {d}) for states "
+                f"of shape {states.shape}, got {actions.dtype} of shape {actions.shape}"
+            )
+        active = np.asarray(self.active)
+        if active.shape != (m, d) or active.dtype != bool:
+            raise ValueError(
+                f"active must be a boolean array of shape ({m}, {d}), "
+                f"got {active.dtype} of shape {active.shape}"
+            )
+        rewards = check_array("rewards", self.rewards, shape=(m, d))
+        for name, value in (("states", states), ("actions", actions), ("active", active)):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "rewards", rewards)
 
     @property
     def m(self) -> int:
@@ -66,16 +92,25 @@ class Trajectories:
         return self.rewards.sum(axis=1)
 
     def visited_states(self) -> np.ndarray:
-        """The states at which an action was taken, rollout by rollout, (n, state_dim)."""
+        """The states at which an action was taken, rollout by rollout, (n, state_dim).
+
+        Book: the states Algorithm 18.2's expert labels.
+        """
         return self.states[:, :-1][self.active]
 
     def taken_actions(self) -> np.ndarray:
-        """The actions taken at ``visited_states()``, (n,)."""
+        """The actions taken at ``visited_states()``, (n,).
+
+        Book: the actions of Algorithms 18.2 to 18.4's rollouts.
+        """
         return self.actions[self.active]
 
 
 def sample_starts(b, rng: np.random.Generator, m: int, state_dim: int, name: str = "b") -> np.ndarray:
-    """Start states from ``b``: a callable b(rng, m) or an array of m states; checked."""
+    """Start states from ``b``: a callable b(rng, m) or an array of m states; checked.
+
+    Book: s ~ b, the start of every rollout in Algorithms 18.2 to 18.4.
+    """
     m = check_positive_int("m", m)
     if callable(b):
         starts = b(rng, m)
@@ -120,6 +155,13 @@ def rollout(
     d = check_positive_int("d", d)
     if not callable(act):
         raise TypeError(f"act must be callable act(states, rng) -> actions, got {type(act).__name__}")
+    if not (hasattr(problem, "state_dim") and hasattr(problem, "n_actions")) or not all(
+        callable(getattr(problem, f, None)) for f in ("is_terminal", "reward", "step", "transition")
+    ):
+        raise TypeError(
+            "problem must have state_dim, n_actions, is_terminal, reward, step and transition "
+            f"(see chapter18.rollouts), got {type(problem).__name__}"
+        )
     sdim, n_actions = problem.state_dim, problem.n_actions
     s = sample_starts(b, rng, m, sdim)
     states = np.empty((m, d + 1, sdim))

@@ -182,6 +182,8 @@ class MixedPolicy:
 
         Book: Algorithm 18.3's return value (Ps, θs), as a policy one can roll out.
         """
+        thetas = tuple(thetas)
+        Ps = check_distribution("Ps", Ps, size=len(thetas))
         return cls(policy, tuple(thetas), Ps, 0.0, None, n_actions)
 
     @property
@@ -226,6 +228,7 @@ class MixedPolicy:
         ``rand(Categorical(πθ(θs[rand(Pπ)], s)))``; here one draw per state of the batch.
         """
         s = self._states(states)
+        check_rng("rng", rng)
         if self.k == 1 and self.expert_probability == 0.0:  # one learned policy: no mixing draw
             P = policy_probabilities(self.policy, self.thetas[0], s, self.n_actions)
             return sample_rows(P, rng), np.zeros(s.shape[0], dtype=np.int64)

@@ -52,7 +52,10 @@ STYLE_FILE = Path(__file__).with_name("book.mplstyle")
 
 
 def cycle(i: int) -> dict:
-    """Color, marker and line style of the i-th series (wrapping around the book's cycle)."""
+    """Color, marker and line style of the i-th series (wrapping around the book's cycle).
+
+    Book: the color cycle of the authors' notebook support code.
+    """
     names = list(COLORS)
     k = i % len(names)
     return {"color": COLORS[names[k]], "marker": MARKERS[k], "linestyle": LINESTYLES[k]}

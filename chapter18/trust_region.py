@@ -281,6 +281,9 @@ class TrustRegionUpdate:
 
         Book: the Fisher information matrix of Section 12.3, expected over the policy's actions.
         """
+        for attr in ("probabilities", "grad_log_pi"):
+            if not callable(getattr(policy, attr, None)):
+                raise TypeError(f"policy must have a callable {attr}(theta, ...) method")
         theta = check_array("theta", theta, nonempty=True)
         states = check_array("states", states, ndim=2, nonempty=True)
         return _Batch(policy, theta, states, np.zeros(states.shape[0], dtype=np.int64)).fisher_matrix()

@@ -1,0 +1,1247 @@
+"""Every public entry of ``chapter18`` refuses bad input with a message that names the argument.
+
+The walk: every name in ``chapter18.__all__`` that is a class or a function, and every public
+method defined on those classes (its own ``vars``, not inherited; properties and dataclass
+fields excluded), must have at least one registered bad-input case in ``CASES`` below, or sit
+in ``NO_INPUT`` (entries that take no argument at all; checked to really take none). A case is
+``(argument, callable)``: calling it must raise ValueError or TypeError whose message names
+``argument`` as a word. Every case is executed.
+
+Fixtures are built once per module (lazily, on first use) and kept small.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import re
+from collections.abc import Callable
+from functools import cached_property
+
+import numpy as np
+import pytest
+
+import chapter18
+from chapter18 import (
+    BehavioralCloning,
+    CostSensitiveClassification,
+    DataSetAggregation,
+    Demonstrations,
+    DiscreteBayesianNetwork,
+    DiscreteConditionalPolicy,
+    DiscreteMDP,
+    DiscreteTrajectories,
+    DiscretizationReport,
+    Discriminator,
+    DrivingWidget,
+    DynamicProgrammingRL,
+    ForkedTrail,
+    GAIL,
+    GeometricMixing,
+    GridWorld,
+    GymnasiumAgent,
+    GymnasiumProblem,
+    HexWorld,
+    ImitationTask,
+    InverseReinforcementLearning,
+    LabellingWidget,
+    LaneChange,
+    MaximumEntropyIRL,
+    MaxMarginResult,
+    MethodRun,
+    MixedPolicy,
+    MountainCar,
+    MountainCarGrid,
+    SMILe,
+    SoftmaxPolicy,
+    StateActionPairs,
+    StateBinning,
+    Summary,
+    SummarySetting,
+    TabularPolicy,
+    Trajectories,
+    TrajectoryWindows,
+    TrustRegionUpdate,
+    action_switch_rate,
+    calc_policy_mixture,
+    calc_weighting,
+    cartpole_expert,
+    cartpole_features,
+    check_against_gymnasium,
+    compare_imitation,
+    conjugate_gradient,
+    demonstration_arrays,
+    discretization_report,
+    elevator_features,
+    elevator_max_entropy,
+    empirical_feature_expectations,
+    enumerate_trajectories,
+    feature_table,
+    greedy_policy,
+    grid_act,
+    gymnasium_episodes,
+    hex_margin_features,
+    load_demonstrations,
+    log_softmax,
+    max_entropy_distribution,
+    mixing_probabilities,
+    most_entropic,
+    mountain_car_expert,
+    mountain_car_features,
+    mountain_car_gail,
+    occupancy_measures,
+    rollout,
+    rollout_assigned,
+    rollout_mixture,
+    run_mountain_car_gail,
+    run_summary,
+    sample_categorical,
+    save_demonstrations,
+    soft_value_iteration,
+    softmax,
+    surrogate_reward,
+)
+
+NAN = float("nan")
+
+
+def _rng() -> np.random.Generator:
+    return np.random.default_rng(0)
+
+
+def _expert_act(states, rng):
+    return mountain_car_expert(states)
+
+
+class _Fixtures:
+    """Small valid objects, each built once, on first use."""
+
+    tmp = None  # set by the module fixture below (a pytest tmp folder)
+
+    # -- the mountain car, policies, data
+    @cached_property
+    def car(self):
+        return MountainCar()
+
+    @cached_property
+    def states(self):
+        return self.car.uniform_start(_rng(), 6)
+
+    @cached_property
+    def actions(self):
+        return mountain_car_expert(self.states)
+
+    @cached_property
+    def policy(self):
+        return SoftmaxPolicy(mountain_car_features, 3, 7)
+
+    @cached_property
+    def theta(self):
+        return np.zeros((3, 7))
+
+    @cached_property
+    def D(self):
+        return Demonstrations(self.states, self.actions)
+
+    @cached_property
+    def bc(self):
+        return BehavioralCloning(0.1, 2, self.policy.grad_log_pi)
+
+    @cached_property
+    def csc(self):
+        return CostSensitiveClassification(0.1, 2, self.policy, chapter18.mountain_car_cost())
+
+    @cached_property
+    def binning(self):
+        return StateBinning((-1.2, -0.07), (0.6, 0.07), (4, 4))
+
+    @cached_property
+    def dcp(self):
+        return DiscreteConditionalPolicy.fit(self.binning, self.states, self.actions, 3)
+
+    @cached_property
+    def bn(self):
+        net = DiscreteBayesianNetwork(("s", "a"), (2, 3), {"a": ("s",)})
+        return net.fit(np.array([[0, 1], [1, 2], [0, 0]]))
+
+    @cached_property
+    def traj(self):
+        return rollout(self.car, _expert_act, self.car.valley_start, 2, 8, _rng())
+
+    # -- DAgger, SMILe, the comparison task
+    def dagger_with(self, **kw):
+        args = dict(problem=self.car, bc=self.bc, k_max=2, m=2, d=5, b=self.car.valley_start,
+                    expert=mountain_car_expert, policy=self.policy)
+        args.update(kw)
+        return DataSetAggregation(**args)
+
+    @cached_property
+    def dagger(self):
+        return self.dagger_with()
+
+    def smile_with(self, **kw):
+        args = dict(problem=self.car, bc=self.bc, k_max=2, m=2, d=5, b=self.car.valley_start,
+                    beta=0.3, expert=mountain_car_expert, policy=self.policy)
+        args.update(kw)
+        return SMILe(**args)
+
+    @cached_property
+    def smile(self):
+        return self.smile_with()
+
+    @cached_property
+    def mixed(self):
+        return MixedPolicy.smile(self.policy, [self.theta], 0.3, mountain_car_expert)
+
+    @cached_property
+    def learned(self):
+        return MixedPolicy.learned(self.policy, [1.0], [self.theta])
+
+    def task_with(self, **kw):
+        args = dict(problem=self.car, expert=mountain_car_expert, policy=self.policy, bc=self.bc,
+                    b=self.car.valley_start, m=2, d=5, eval_m=2, eval_d=5, n_initial=2)
+        args.update(kw)
+        return ImitationTask(**args)
+
+    @cached_property
+    def task(self):
+        return self.task_with()
+
+    # -- discrete MDPs and IRL
+    @cached_property
+    def T(self):
+        return np.random.default_rng(1).dirichlet(np.ones(3), size=(3, 2))
+
+    @cached_property
+    def R(self):
+        return np.array([[0.0, 1.0], [1.0, 0.0], [0.5, 0.5]])
+
+    @cached_property
+    def mdp(self):
+        return DiscreteMDP(self.T, self.R, 0.9)
+
+    @cached_property
+    def pi(self):
+        return np.full((3, 2), 0.5)
+
+    @cached_property
+    def pi_timed(self):
+        return np.full((4, 3, 2), 0.5)
+
+    @cached_property
+    def mdp_beta(self):
+        F = np.eye(3)
+        return lambda s, a: F[np.asarray(s)]
+
+    @cached_property
+    def dprl(self):
+        return DynamicProgrammingRL(self.mdp, self.mdp_beta)
+
+    @cached_property
+    def tabular(self):
+        return TabularPolicy(3, 2)
+
+    @cached_property
+    def dtraj(self):
+        return self.mdp.sample_trajectories(self.pi, 2, 3, _rng())
+
+    @cached_property
+    def hexworld(self):
+        return HexWorld.straight_line()
+
+    @cached_property
+    def grid(self):
+        return GridWorld.random(4, 4, block=2)
+
+    @cached_property
+    def trail(self):
+        return ForkedTrail(forks=((1, 0), (0, 1)), branch_length=1)
+
+    @cached_property
+    def lane(self):
+        return LaneChange()
+
+    def irl_with(self, **kw):
+        trail = self.trail
+        args = dict(problem=trail, b=None, d=trail.trail_length, m=2,
+                    policy=TabularPolicy(trail.n_states, 2), beta=trail.beta,
+                    mu_E=np.array([1.0, 1.0]), RL=DynamicProgrammingRL(trail, trail.beta),
+                    epsilon=1e-6, exact=True)
+        args.update(kw)
+        return InverseReinforcementLearning(**args)
+
+    @cached_property
+    def irl(self):
+        return self.irl_with()
+
+    @cached_property
+    def irl_rollouts(self):
+        return self.irl_with(exact=False)
+
+    @cached_property
+    def trail_theta(self):
+        return TabularPolicy(self.trail.n_states, 2).uniform()
+
+    def maxent_with(self, **kw):
+        world = self.hexworld
+        F = world.tile_features()
+        tab = TabularPolicy(world.n_states, world.n_actions)
+        beta = lambda s, a: F[np.asarray(s)]  # noqa: E731
+        args = dict(problem=world, b=None, d=4, pi=tab, P_pi=tab.probability,
+                    grad_R=lambda phi, s, a: F[np.asarray(s)],
+                    RL=DynamicProgrammingRL(world, beta, soft=True), alpha=0.1, k_max=1)
+        args.update(kw)
+        return MaximumEntropyIRL(**args)
+
+    @cached_property
+    def maxent(self):
+        return self.maxent_with()
+
+    @cached_property
+    def hex_theta(self):
+        return TabularPolicy(self.hexworld.n_states, self.hexworld.n_actions).uniform()
+
+    @cached_property
+    def hex_D(self):
+        return self.hexworld.sample_trajectories(self.hex_theta, 2, 4, _rng())
+
+    @cached_property
+    def hex_phi(self):
+        return np.zeros(self.hexworld.n_tiles)
+
+    @cached_property
+    def margin_result(self):
+        return MaxMarginResult(np.ones(1), (self.trail_theta,), np.ones((1, 2)), (), "margin",
+                               np.ones(2))
+
+    # -- GAIL and the trust region
+    @cached_property
+    def gail_and_D(self):
+        return mountain_car_gail(_rng(), n_expert=2, d=8, m=2, k_max=1, k_phi=1)
+
+    @cached_property
+    def gail(self):
+        return self.gail_and_D[0]
+
+    @cached_property
+    def gail_D(self):
+        return self.gail_and_D[1]
+
+    @cached_property
+    def disc(self):
+        return Discriminator(3)
+
+    @cached_property
+    def phi(self):
+        return self.disc.initial_phi()
+
+    @cached_property
+    def X(self):
+        return np.random.default_rng(2).normal(size=(4, 3))
+
+    @cached_property
+    def adv(self):
+        return np.linspace(-1.0, 1.0, 6)
+
+    @cached_property
+    def tru(self):
+        return TrustRegionUpdate()
+
+    # -- Gymnasium
+    @cached_property
+    def cartpole(self):
+        return GymnasiumProblem("CartPole-v1")
+
+    @cached_property
+    def cp_states(self):
+        return self.cartpole.initial_states(_rng(), 3)
+
+    @cached_property
+    def cp_policy(self):
+        return SoftmaxPolicy(cartpole_features, 2, 5)
+
+    @cached_property
+    def agent(self):
+        return GymnasiumAgent(self.cp_policy, np.zeros((2, 5)))
+
+    @cached_property
+    def cp_env(self):
+        return self.cartpole.make_env()
+
+    # -- Sections 18.7 and 18.8 (helper E's modules)
+    @cached_property
+    def car_grid(self):
+        return MountainCarGrid(n_x=4, n_v=5, n_sub=2)
+
+    @cached_property
+    def grid_table(self):
+        return np.full((self.car_grid.n_states, 3), 1 / 3)
+
+    @cached_property
+    def summary(self):
+        return Summary(SummarySetting(), ("BC",), (0,), {}, np.zeros(1), np.zeros(1))
+
+    # -- files and widgets
+    @cached_property
+    def csv_file(self):
+        return save_demonstrations(self.tmp / "good.csv", self.D)
+
+    @cached_property
+    def labelling(self):
+        return LabellingWidget(self.states[:3])
+
+    @cached_property
+    def driving(self):
+        widget = DrivingWidget(max_steps=5)
+        widget.press(2)
+        return widget
+
+
+fx = _Fixtures()
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _module_resources(tmp_path_factory):
+    fx.tmp = tmp_path_factory.mktemp("bad_inputs")
+    yield
+    if "cp_env" in fx.__dict__:
+        fx.cp_env.close()
+
+
+# =============================================================================== the registry
+# entry -> [(argument named in the message, zero-argument callable that must raise)]
+CASES: dict[str, list[tuple[str, Callable]]] = {
+    # ------------------------------------------------------------------ the mountain car
+    "MountainCar": [
+        ("noise_std", lambda: MountainCar(noise_std=-1.0)),
+        ("gamma", lambda: MountainCar(gamma=1.5)),
+        ("x_min", lambda: MountainCar(x_min=NAN)),
+        ("goal", lambda: MountainCar(goal=5.0)),
+    ],
+    "MountainCar.with_noise": [("noise_std", lambda: fx.car.with_noise(NAN))],
+    "MountainCar.check_states": [("states", lambda: fx.car.check_states(np.zeros((3, 3))))],
+    "MountainCar.check_actions": [("actions", lambda: fx.car.check_actions([0, 5], 2))],
+    "MountainCar.in_bounds": [("states", lambda: fx.car.in_bounds([[NAN, 0.0]]))],
+    "MountainCar.is_terminal": [("states", lambda: fx.car.is_terminal(np.zeros(2)))],
+    "MountainCar.reward": [
+        ("states", lambda: fx.car.reward(np.zeros((2, 3)))),
+        ("actions", lambda: fx.car.reward(fx.states, np.full(6, 7))),
+    ],
+    "MountainCar.step": [
+        ("actions", lambda: fx.car.step(fx.states, [0, 1])),
+        ("states", lambda: fx.car.step([[NAN, 0.0]], [0])),
+    ],
+    "MountainCar.transition": [
+        ("rng", lambda: fx.car.transition(fx.states, fx.actions, 0)),
+        ("actions", lambda: fx.car.transition(fx.states, fx.actions + 5, _rng())),
+    ],
+    "MountainCar.valley_start": [
+        ("n", lambda: fx.car.valley_start(_rng(), 0)),
+        ("rng", lambda: fx.car.valley_start(None, 3)),
+    ],
+    "MountainCar.uniform_start": [("n", lambda: fx.car.uniform_start(_rng(), 2.5))],
+    "MountainCar.height": [("x", lambda: fx.car.height([NAN]))],
+    "mountain_car_expert": [
+        ("states", lambda: mountain_car_expert(np.zeros(3))),
+        ("at_rest", lambda: mountain_car_expert(fx.states, at_rest=3)),
+    ],
+    "mountain_car_features": [("states", lambda: mountain_car_features([[NAN, 0.0]]))],
+    # ------------------------------------------------------------------ policies
+    "SoftmaxPolicy": [
+        ("features", lambda: SoftmaxPolicy(None, 3, 7)),
+        ("n_actions", lambda: SoftmaxPolicy(mountain_car_features, 0, 7)),
+        ("n_features", lambda: SoftmaxPolicy(mountain_car_features, 3, 1.5)),
+    ],
+    "SoftmaxPolicy.check_theta": [("theta", lambda: fx.policy.check_theta(np.zeros((2, 7))))],
+    "SoftmaxPolicy.feature_matrix": [("states", lambda: fx.policy.feature_matrix(np.zeros(2)))],
+    "SoftmaxPolicy.logits": [("theta", lambda: fx.policy.logits(np.full((3, 7), NAN), fx.states))],
+    "SoftmaxPolicy.log_probabilities": [
+        ("states", lambda: fx.policy.log_probabilities(fx.theta, [[NAN, 0.0]])),
+    ],
+    "SoftmaxPolicy.probabilities": [
+        ("theta", lambda: fx.policy.probabilities(np.full((3, 7), NAN), fx.states)),
+    ],
+    "SoftmaxPolicy.sample": [("rng", lambda: fx.policy.sample(fx.theta, fx.states, None))],
+    "SoftmaxPolicy.sampler": [("theta", lambda: fx.policy.sampler(np.zeros(3)))],
+    "SoftmaxPolicy.log_likelihood": [
+        ("actions", lambda: fx.policy.log_likelihood(fx.theta, fx.states, [0, 1])),
+    ],
+    "SoftmaxPolicy.grad_log_pi": [
+        ("actions", lambda: fx.policy.grad_log_pi(fx.theta, np.full(6, 3), fx.states)),
+    ],
+    "StateBinning": [
+        ("n_bins", lambda: StateBinning((0.0, 0.0), (1.0, 1.0), (0, 2))),
+        ("low", lambda: StateBinning((NAN, 0.0), (1.0, 1.0), 2)),
+    ],
+    "StateBinning.edges": [("dim", lambda: fx.binning.edges(5)), ("dim", lambda: fx.binning.edges(-1))],
+    "StateBinning.multi_index": [("states", lambda: fx.binning.multi_index(np.zeros((2, 3))))],
+    "StateBinning.index": [("states", lambda: fx.binning.index([[NAN, 0.0]]))],
+    "DiscreteConditionalPolicy": [
+        ("counts", lambda: DiscreteConditionalPolicy(fx.binning, -np.ones((16, 3)))),
+        ("binning", lambda: DiscreteConditionalPolicy(None, np.ones((16, 3)))),
+        ("pseudocount", lambda: DiscreteConditionalPolicy(fx.binning, np.ones((16, 3)), -1.0)),
+    ],
+    "DiscreteConditionalPolicy.fit": [
+        ("actions", lambda: DiscreteConditionalPolicy.fit(fx.binning, fx.states, np.full(6, 5), 3)),
+        ("n_actions", lambda: DiscreteConditionalPolicy.fit(fx.binning, fx.states, fx.actions, 0)),
+    ],
+    "DiscreteConditionalPolicy.covered": [("states", lambda: fx.dcp.covered(np.zeros((2, 3))))],
+    "DiscreteConditionalPolicy.probabilities": [("states", lambda: fx.dcp.probabilities([[NAN, 0.0]]))],
+    "DiscreteConditionalPolicy.sample": [("rng", lambda: fx.dcp.sample(fx.states, None))],
+    "sample_categorical": [
+        ("probs", lambda: sample_categorical([[0.5, 0.6]], _rng())),
+        ("rng", lambda: sample_categorical([[0.5, 0.5]], 1)),
+    ],
+    "softmax": [("logits", lambda: softmax(np.array([[NAN, 0.0]]))), ("logits", lambda: softmax("ab"))],
+    "log_softmax": [
+        ("logits", lambda: log_softmax(np.array([[np.inf, 0.0]]))),
+        ("logits", lambda: log_softmax(np.zeros((2, 0)))),
+    ],
+    # ------------------------------------------------------------------ data
+    "Demonstrations": [
+        ("actions", lambda: Demonstrations(fx.states, np.full(6, 9))),
+        ("n_actions", lambda: Demonstrations(fx.states, fx.actions, 0)),
+        ("states", lambda: Demonstrations(np.full((6, 2), NAN), fx.actions)),
+    ],
+    "Demonstrations.append": [("states", lambda: fx.D.append(np.zeros((2, 3)), [0, 0]))],
+    "Demonstrations.subset": [("index", lambda: fx.D.subset([100])), ("index", lambda: fx.D.subset("a"))],
+    "demonstration_arrays": [
+        ("D", lambda: demonstration_arrays([1, 2])),
+        ("D", lambda: demonstration_arrays((np.zeros((0, 2)), np.zeros(0, dtype=int)))),
+    ],
+    "Trajectories": [
+        ("states", lambda: Trajectories(np.full((1, 3, 2), NAN), np.zeros((1, 2), int),
+                                        np.ones((1, 2), bool), np.zeros((1, 2)))),
+        ("actions", lambda: Trajectories(np.zeros((1, 3, 2)), np.zeros((1, 3), int),
+                                         np.ones((1, 2), bool), np.zeros((1, 2)))),
+        ("rewards", lambda: Trajectories(np.zeros((1, 3, 2)), np.zeros((1, 2), int),
+                                         np.ones((1, 2), bool), np.full((1, 2), NAN))),
+        ("active", lambda: Trajectories(np.zeros((1, 3, 2)), np.zeros((1, 2), int),
+                                        np.ones((1, 2)), np.zeros((1, 2)))),
+    ],
+    "rollout": [
+        ("m", lambda: rollout(fx.car, _expert_act, fx.car.valley_start, 0, 5, _rng())),
+        ("act", lambda: rollout(fx.car, None, fx.car.valley_start, 2, 5, _rng())),
+        ("rng", lambda: rollout(fx.car, _expert_act, fx.car.valley_start, 2, 5, None)),
+        ("b", lambda: rollout(fx.car, _expert_act, np.zeros((3, 3)), 3, 5, _rng())),
+        ("problem", lambda: rollout(object(), _expert_act, fx.car.valley_start, 2, 5, _rng())),
+    ],
+    # ------------------------------------------------------------------ behavioral cloning
+    "BehavioralCloning": [
+        ("alpha", lambda: BehavioralCloning(0.0, 2, fx.policy.grad_log_pi)),
+        ("k_max", lambda: BehavioralCloning(0.1, 0, fx.policy.grad_log_pi)),
+        ("grad_log_pi", lambda: BehavioralCloning(0.1, 2, None)),
+    ],
+    "BehavioralCloning.iterates": [("theta", lambda: next(fx.bc.iterates(fx.D, np.full((3, 7), NAN))))],
+    "BehavioralCloning.optimize": [
+        ("D", lambda: fx.bc.optimize("abc", fx.theta)),
+        ("theta", lambda: fx.bc.optimize(fx.D, np.full((3, 7), NAN))),
+    ],
+    "CostSensitiveClassification": [
+        ("cost", lambda: CostSensitiveClassification(0.1, 2, fx.policy, np.ones((2, 3)))),
+        ("policy", lambda: CostSensitiveClassification(0.1, 2, None, np.ones((3, 3)))),
+    ],
+    "CostSensitiveClassification.costs": [
+        ("actions", lambda: fx.csc.costs(fx.states, np.full(6, 5))),
+        ("actions", lambda: fx.csc.costs(fx.states, [0, 1])),
+        ("states", lambda: fx.csc.costs([[NAN, 0.0]], [0])),
+    ],
+    "CostSensitiveClassification.expected_cost": [
+        ("theta", lambda: fx.csc.expected_cost(fx.D, np.full((3, 7), NAN))),
+    ],
+    "CostSensitiveClassification.optimize": [("D", lambda: fx.csc.optimize(None, fx.theta))],
+    "DiscreteBayesianNetwork": [
+        ("names", lambda: DiscreteBayesianNetwork((), (), {})),
+        ("cardinalities", lambda: DiscreteBayesianNetwork(("a",), (0,), {})),
+        ("parents", lambda: DiscreteBayesianNetwork(("a",), (2,), {"b": ()})),
+    ],
+    "DiscreteBayesianNetwork.card": [("name", lambda: fx.bn.card("zzz"))],
+    "DiscreteBayesianNetwork.fit": [
+        ("data", lambda: fx.bn.fit(np.zeros((3, 5), int))),
+        ("pseudocount", lambda: fx.bn.fit(np.zeros((3, 2), int), -1.0)),
+    ],
+    "DiscreteBayesianNetwork.conditional": [
+        ("query", lambda: fx.bn.conditional(["zzz"], {})),
+        ("evidence", lambda: fx.bn.conditional(["a"], {"s": 7})),
+    ],
+    "DiscreteBayesianNetwork.sample": [
+        ("n", lambda: fx.bn.sample(_rng(), 0)),
+        ("rng", lambda: fx.bn.sample(None, 2)),
+    ],
+    # ------------------------------------------------------------------ DAgger and SMILe
+    "DataSetAggregation": [
+        ("k_max", lambda: fx.dagger_with(k_max=0)),
+        ("beta", lambda: fx.dagger_with(beta=2.0)),
+        ("expert", lambda: fx.dagger_with(expert=None)),
+        ("b", lambda: fx.dagger_with(b=np.zeros((3, 3)))),
+        ("bc", lambda: fx.dagger_with(bc=None)),
+        ("problem", lambda: fx.dagger_with(problem="car")),
+    ],
+    "DataSetAggregation.mixing": [
+        ("k", lambda: fx.dagger_with(beta=GeometricMixing(0.5)).mixing(0)),
+        ("k", lambda: fx.dagger.mixing(0)),
+    ],
+    "DataSetAggregation.label": [("states", lambda: fx.dagger.label(np.zeros((2, 3))))],
+    "DataSetAggregation.collect": [
+        ("theta", lambda: fx.dagger.collect(np.full((3, 7), NAN), _rng())),
+        ("rng", lambda: fx.dagger.collect(fx.theta, None)),
+        ("k", lambda: fx.dagger.collect(fx.theta, _rng(), k=0)),
+    ],
+    "DataSetAggregation.run": [
+        ("D", lambda: fx.dagger.run("abc", fx.theta, _rng())),
+        ("theta", lambda: fx.dagger.run(fx.D, np.full((3, 7), NAN), _rng())),
+        ("rng", lambda: fx.dagger.run(fx.D, fx.theta, 3)),
+    ],
+    "DataSetAggregation.optimize": [("rng", lambda: fx.dagger.optimize(fx.D, fx.theta, None))],
+    "GeometricMixing": [("p", lambda: GeometricMixing(1.0)), ("p", lambda: GeometricMixing(NAN))],
+    "SMILe": [
+        ("beta", lambda: fx.smile_with(beta=0.0)),
+        ("indexing", lambda: fx.smile_with(indexing="neither")),
+        ("m", lambda: fx.smile_with(m=0)),
+        ("policy", lambda: fx.smile_with(policy=None)),
+    ],
+    "SMILe.mixture": [
+        ("thetas", lambda: fx.smile.mixture([np.full((3, 7), NAN)])),
+    ],
+    "SMILe.run": [
+        ("theta", lambda: fx.smile.run(np.full((3, 7), NAN), _rng())),
+        ("rng", lambda: fx.smile.run(fx.theta, None)),
+    ],
+    "SMILe.optimize": [("rng", lambda: fx.smile.optimize(fx.theta, "rng"))],
+    "MixedPolicy": [
+        ("weights", lambda: MixedPolicy(fx.policy, (fx.theta,), [0.5])),
+        ("expert_probability", lambda: MixedPolicy(fx.policy, (fx.theta,), [1.0], 2.0)),
+        ("expert", lambda: MixedPolicy(fx.policy, (fx.theta,), [1.0], 0.5, None)),
+        ("thetas", lambda: MixedPolicy(fx.policy, fx.theta, [1.0])),
+    ],
+    "MixedPolicy.smile": [("beta", lambda: MixedPolicy.smile(fx.policy, [fx.theta], 0.0, mountain_car_expert))],
+    "MixedPolicy.learned": [
+        ("Ps", lambda: MixedPolicy.learned(fx.policy, [0.3, 0.3], [fx.theta, fx.theta])),
+    ],
+    "MixedPolicy.choose_sources": [
+        ("n", lambda: fx.mixed.choose_sources(-1, _rng())),
+        ("rng", lambda: fx.mixed.choose_sources(3, None)),
+    ],
+    "MixedPolicy.act_with_sources": [
+        ("states", lambda: fx.mixed.act_with_sources(np.zeros(2), _rng())),
+        ("rng", lambda: fx.learned.act_with_sources(fx.states, None)),
+    ],
+    "MixedPolicy.act": [("rng", lambda: fx.learned.act(fx.states, "x"))],
+    "MixedPolicy.probabilities": [("states", lambda: fx.mixed.probabilities([[NAN, 0.0]]))],
+    "mixing_probabilities": [
+        ("k", lambda: mixing_probabilities(-1, 0.3)),
+        ("beta", lambda: mixing_probabilities(2, 1.5)),
+        ("indexing", lambda: mixing_probabilities(2, 0.3, "x")),
+    ],
+    "ImitationTask": [
+        ("m", lambda: fx.task_with(m=0)),
+        ("expert", lambda: fx.task_with(expert=None)),
+        ("b", lambda: fx.task_with(b=np.zeros((2, 3)))),
+    ],
+    "ImitationTask.mountain_car": [
+        ("alpha", lambda: ImitationTask.mountain_car(alpha=0.0)),
+        ("m", lambda: ImitationTask.mountain_car(m=0)),
+    ],
+    "ImitationTask.initial_data": [("rng", lambda: fx.task.initial_data(None))],
+    "ImitationTask.dagger": [
+        ("k_max", lambda: fx.task.dagger(0)),
+        ("beta", lambda: fx.task.dagger(2, beta=2.0)),
+    ],
+    "ImitationTask.behavioral_cloning": [("k_max", lambda: fx.task.behavioral_cloning(0))],
+    "ImitationTask.smile": [
+        ("beta", lambda: fx.task.smile(2, 0.0)),
+        ("indexing", lambda: fx.task.smile(2, 0.3, "x")),
+    ],
+    "ImitationTask.learned": [("theta", lambda: fx.task.learned(np.full((3, 7), NAN)))],
+    "ImitationTask.evaluate": [
+        ("mixtures", lambda: fx.task.evaluate([], _rng())),
+        ("mixtures", lambda: fx.task.evaluate([fx.mixed], _rng())),
+        ("rng", lambda: fx.task.evaluate([fx.learned], None)),
+    ],
+    "compare_imitation": [
+        ("k_max", lambda: compare_imitation(fx.task, k_max=0)),
+        ("beta", lambda: compare_imitation(fx.task, beta=1.5)),
+        ("seeds", lambda: compare_imitation(fx.task, seeds=[])),
+        ("task", lambda: compare_imitation("task")),
+    ],
+    "LabellingWidget": [
+        ("states", lambda: LabellingWidget(np.zeros((0, 2)))),
+        ("expert", lambda: LabellingWidget(fx.states, expert=3)),
+        ("problem", lambda: LabellingWidget(fx.states, problem="car")),
+        ("figsize", lambda: LabellingWidget(fx.states, figsize=(-1.0, 3.0))),
+        ("dpi", lambda: LabellingWidget(fx.states, dpi=0)),
+    ],
+    "LabellingWidget.on_done": [("callback", lambda: fx.labelling.on_done(3))],
+    "LabellingWidget.label": [("action", lambda: fx.labelling.label(5))],
+    "LabellingWidget.demonstrations": [
+        ("fallback", lambda: fx.labelling.demonstrations(fallback=3)),
+        ("fallback", lambda: fx.labelling.demonstrations(fallback=lambda s: np.full(len(s), 9))),
+    ],
+    # ------------------------------------------------------------------ discrete MDPs
+    "DiscreteMDP": [
+        ("T", lambda: DiscreteMDP(np.ones((2, 1, 2)), np.zeros((2, 1)), 0.9)),
+        ("R", lambda: DiscreteMDP(fx.T, np.zeros(5), 0.9)),
+        ("gamma", lambda: DiscreteMDP(fx.T, fx.R, 1.5)),
+        ("b", lambda: DiscreteMDP(fx.T, fx.R, 0.9, [1.0, 1.0, 1.0])),
+    ],
+    "DiscreteMDP.with_reward": [("R", lambda: fx.mdp.with_reward(np.full((3, 2), NAN)))],
+    "DiscreteMDP.lookahead": [
+        ("V", lambda: fx.mdp.lookahead(np.zeros(4))),
+        ("R", lambda: fx.mdp.lookahead(np.zeros(3), R=np.zeros(2))),
+    ],
+    "DiscreteMDP.policy_transition": [
+        ("pi", lambda: fx.mdp.policy_transition(np.ones((3, 2)))),
+        ("pi", lambda: fx.mdp.policy_transition(fx.pi_timed)),
+    ],
+    "DiscreteMDP.value_iteration": [
+        ("horizon", lambda: fx.mdp.value_iteration(horizon=0)),
+        ("tol", lambda: fx.mdp.value_iteration(tol=0.0)),
+        ("k_max", lambda: fx.mdp.value_iteration(k_max=0)),
+        ("R", lambda: fx.mdp.value_iteration(R=np.zeros((2, 2)))),
+    ],
+    "DiscreteMDP.optimal_policy": [
+        ("R", lambda: fx.mdp.optimal_policy(R=np.zeros(4))),
+        ("atol", lambda: fx.mdp.optimal_policy(atol=-1.0)),
+    ],
+    "DiscreteMDP.policy_evaluation": [
+        ("pi", lambda: fx.mdp.policy_evaluation(fx.pi_timed)),
+        ("horizon", lambda: fx.mdp.policy_evaluation(fx.pi, horizon=0)),
+    ],
+    "DiscreteMDP.soft_value_iteration": [
+        ("horizon", lambda: fx.mdp.soft_value_iteration(horizon=0)),
+        ("tol", lambda: fx.mdp.soft_value_iteration(tol=-1.0)),
+    ],
+    "DiscreteMDP.state_visitations": [
+        ("steps", lambda: fx.mdp.state_visitations(fx.pi, -1)),
+        ("b", lambda: fx.mdp.state_visitations(fx.pi, 2, b=[1.0, 0.5, 0.0])),
+    ],
+    "DiscreteMDP.occupancy_measures": [("pi", lambda: fx.mdp.occupancy_measures(fx.pi))],
+    "DiscreteMDP.discounted_visitation": [("depth", lambda: fx.mdp.discounted_visitation(fx.pi, depth=0))],
+    "DiscreteMDP.feature_expectations": [
+        ("F", lambda: fx.mdp.feature_expectations(fx.pi, np.zeros((3, 2)))),
+        ("depth", lambda: fx.mdp.feature_expectations(fx.pi_timed, np.zeros((3, 2, 1)), depth=0)),
+    ],
+    "DiscreteMDP.sample_next_states": [
+        ("states", lambda: fx.mdp.sample_next_states([0.5], [0], _rng())),
+        ("actions", lambda: fx.mdp.sample_next_states([0], [9], _rng())),
+        ("rng", lambda: fx.mdp.sample_next_states([0], [0], None)),
+    ],
+    "DiscreteMDP.sample_starts": [("m", lambda: fx.mdp.sample_starts(0, _rng()))],
+    "DiscreteMDP.sample_trajectories": [
+        ("policy", lambda: fx.mdp.sample_trajectories(np.ones((3, 2)), 2, 3, _rng())),
+        ("d", lambda: fx.mdp.sample_trajectories(fx.pi, 2, 0, _rng())),
+        ("starts", lambda: fx.mdp.sample_trajectories(fx.pi, 2, 3, _rng(), starts=[0, 0, 0])),
+    ],
+    "soft_value_iteration": [
+        ("T", lambda: soft_value_iteration(np.ones((3, 2, 3)), fx.R, 0.9, 3)),
+        ("R", lambda: soft_value_iteration(fx.T, np.zeros((2, 3)), 0.9, 3)),
+        ("gamma", lambda: soft_value_iteration(fx.T, fx.R, 0.0, 3)),
+        ("horizon", lambda: soft_value_iteration(fx.T, fx.R, 0.9, 0)),
+    ],
+    "occupancy_measures": [
+        ("pi", lambda: occupancy_measures(fx.T, fx.pi, np.full(3, 1 / 3), 0.9)),
+        ("b", lambda: occupancy_measures(fx.T, fx.pi_timed, np.ones(3), 0.9)),
+        ("gamma", lambda: occupancy_measures(fx.T, fx.pi_timed, np.full(3, 1 / 3), NAN)),
+    ],
+    "DiscreteTrajectories": [
+        ("states", lambda: DiscreteTrajectories(np.zeros((2, 3), int), np.zeros((2, 3), int), np.zeros((2, 3)))),
+        ("rewards", lambda: DiscreteTrajectories(np.zeros((2, 4), int), np.zeros((2, 3), int),
+                                                 np.full((2, 3), NAN))),
+        ("states", lambda: DiscreteTrajectories(np.full((2, 4), 0.5), np.zeros((2, 3), int), np.zeros((2, 3)))),
+        ("actions", lambda: DiscreteTrajectories(np.zeros((2, 4), int), np.full((2, 3), -1), np.zeros((2, 3)))),
+    ],
+    "DiscreteTrajectories.discounted_returns": [("gamma", lambda: fx.dtraj.discounted_returns(2.0))],
+    "DynamicProgrammingRL": [
+        ("problem", lambda: DynamicProgrammingRL("mdp", fx.mdp_beta)),
+        ("beta", lambda: DynamicProgrammingRL(fx.mdp, None)),
+        ("tol", lambda: DynamicProgrammingRL(fx.mdp, fx.mdp_beta, tol=0.0)),
+    ],
+    "DynamicProgrammingRL.reward": [("phi", lambda: fx.dprl.reward(np.zeros(99)))],
+    "TabularPolicy": [("n_states", lambda: TabularPolicy(0, 2)), ("n_actions", lambda: TabularPolicy(2, 1.5))],
+    "TabularPolicy.table": [("theta", lambda: fx.tabular.table(np.ones((3, 2))))],
+    "TabularPolicy.probability": [
+        ("actions", lambda: fx.tabular.probability(fx.pi, [9], [0])),
+        ("states", lambda: fx.tabular.probability(fx.pi, [0], [99])),
+    ],
+    "feature_table": [
+        ("beta", lambda: feature_table(None, 3, 2)),
+        ("n_states", lambda: feature_table(fx.mdp_beta, -1, 2)),
+        ("n_features", lambda: feature_table(fx.mdp_beta, 3, 2, n_features=7)),
+    ],
+    "greedy_policy": [
+        ("Q", lambda: greedy_policy(np.zeros(3))),
+        ("atol", lambda: greedy_policy(np.zeros((3, 2)), atol=NAN)),
+    ],
+    "HexWorld": [
+        ("p_intended", lambda: HexWorld(p_intended=2.0)),
+        ("hexes", lambda: HexWorld(hexes=())),
+        ("special", lambda: HexWorld(special={(99, 99): 1.0})),
+        ("gamma", lambda: HexWorld(gamma=0.0)),
+    ],
+    "HexWorld.straight_line": [("gamma", lambda: HexWorld.straight_line(gamma=2.0))],
+    "HexWorld.state_index": [("hex_", lambda: fx.hexworld.state_index((99, 99)))],
+    "GridWorld": [
+        ("terrain", lambda: GridWorld(np.zeros((2, 2)), [0.0])),
+        ("phi_true", lambda: GridWorld(np.zeros((2, 2), int), [NAN])),
+        ("p_intended", lambda: GridWorld(np.zeros((2, 2), int), [0.0], p_intended=-0.1)),
+    ],
+    "GridWorld.random": [
+        ("n_rows", lambda: GridWorld.random(0, 3)),
+        ("block", lambda: GridWorld.random(4, 4, block=0)),
+        ("seed", lambda: GridWorld.random(4, 4, seed=-1)),
+    ],
+    "GridWorld.beta": [("states", lambda: fx.grid.beta([99], [0]))],
+    "ForkedTrail": [
+        ("branch_length", lambda: ForkedTrail(branch_length=0)),
+        ("forks", lambda: ForkedTrail(forks=())),
+        ("phi_true", lambda: ForkedTrail(phi_true=(1.0, 2.0, 3.0))),
+    ],
+    "ForkedTrail.beta": [("states", lambda: fx.trail.beta([999], [0]))],
+    "ForkedTrail.fork_policy": [("choices", lambda: fx.trail.fork_policy([2, 2]))],
+    "LaneChange": [("n_lanes", lambda: LaneChange(n_lanes=4)), ("phi_true", lambda: LaneChange(phi_true=[NAN, 0]))],
+    "LaneChange.beta": [
+        ("states", lambda: fx.lane.beta([9], [0])),
+        ("actions", lambda: fx.lane.beta([0], [7])),
+    ],
+    "LaneChange.lane_change_counts": [
+        ("depth", lambda: fx.lane.lane_change_counts(fx.lane.right_only(), 0)),
+        ("pi", lambda: fx.lane.lane_change_counts(np.ones((3, 3)), 5)),
+    ],
+    "hex_margin_features": [("world", lambda: hex_margin_features("hex world"))],
+    # ------------------------------------------------------------------ IRL
+    "InverseReinforcementLearning": [
+        ("problem", lambda: fx.irl_with(problem="trail")),
+        ("mu_E", lambda: fx.irl_with(mu_E=[NAN, 0.0])),
+        ("epsilon", lambda: fx.irl_with(epsilon=-1.0)),
+        ("d", lambda: fx.irl_with(d=0)),
+        ("beta", lambda: fx.irl_with(mu_E=[1.0, 1.0, 1.0])),
+    ],
+    "InverseReinforcementLearning.feature_expectations": [
+        ("rng", lambda: fx.irl_rollouts.feature_expectations(fx.trail_theta, rng=None)),
+        ("theta", lambda: fx.irl.feature_expectations(2 * fx.trail_theta)),
+    ],
+    "InverseReinforcementLearning.calc_weighting": [("mus", lambda: fx.irl.calc_weighting([[NAN, 0.0]]))],
+    "InverseReinforcementLearning.calc_policy_mixture": [
+        ("mus", lambda: fx.irl.calc_policy_mixture(np.zeros((2, 3)))),
+    ],
+    "InverseReinforcementLearning.optimize": [
+        ("rng", lambda: fx.irl_rollouts.optimize(fx.trail_theta, None)),
+        ("theta", lambda: fx.irl.optimize(np.full_like(fx.trail_theta, NAN))),
+    ],
+    "MaxMarginResult": [
+        ("lam", lambda: MaxMarginResult(np.array([NAN]), (None,), np.ones((1, 2)), (), "margin", np.ones(2))),
+        ("stop_reason", lambda: MaxMarginResult(np.ones(1), (None,), np.ones((1, 2)), (), "xyz", np.ones(2))),
+        ("mus", lambda: MaxMarginResult(np.ones(1), (None,), np.ones((1, 3)), (), "margin", np.ones(2))),
+        ("thetas", lambda: MaxMarginResult(np.ones(1), (), np.ones((1, 2)), (), "margin", np.ones(2))),
+    ],
+    "calc_weighting": [
+        ("mu_E", lambda: calc_weighting([NAN], [[0.0]])),
+        ("mus", lambda: calc_weighting([1.0, 0.0], [[1.0, 0.0, 0.0]])),
+    ],
+    "calc_policy_mixture": [
+        ("mu_E", lambda: calc_policy_mixture([], [[0.0]])),
+        ("mus", lambda: calc_policy_mixture([1.0, 0.0], [])),
+    ],
+    "empirical_feature_expectations": [
+        ("D", lambda: empirical_feature_expectations("D", fx.mdp_beta, 0.9)),
+        ("beta", lambda: empirical_feature_expectations(fx.dtraj, None, 0.9)),
+        ("gamma", lambda: empirical_feature_expectations(fx.dtraj, fx.mdp_beta, NAN)),
+    ],
+    "MaximumEntropyIRL": [
+        ("alpha", lambda: fx.maxent_with(alpha=0.0)),
+        ("RL", lambda: fx.maxent_with(RL=None)),
+        ("b", lambda: fx.maxent_with(b=np.ones(8))),
+        ("problem", lambda: fx.maxent_with(problem=None)),
+    ],
+    "MaximumEntropyIRL.policy_table": [("theta", lambda: fx.maxent.policy_table(np.full((8, 6), NAN)))],
+    "MaximumEntropyIRL.reward_gradients": [
+        ("phi", lambda: fx.maxent.reward_gradients([0.0, 1.0])),
+        ("phi", lambda: fx.maxent.reward_gradients(np.full(7, NAN))),
+    ],
+    "MaximumEntropyIRL.discounted_state_visitations": [
+        ("theta", lambda: fx.maxent.discounted_state_visitations(np.ones((8, 6)))),
+    ],
+    "MaximumEntropyIRL.expert_terms": [
+        ("D", lambda: fx.maxent.expert_terms("D", fx.hex_phi)),
+        ("phi", lambda: fx.maxent.expert_terms(fx.hex_D, [0.0, 1.0])),
+    ],
+    "MaximumEntropyIRL.gradient": [
+        ("phi", lambda: fx.maxent.gradient(fx.hex_D, [NAN] * 7, fx.hex_theta)),
+        ("D", lambda: fx.maxent.gradient([], fx.hex_phi, fx.hex_theta)),
+    ],
+    "MaximumEntropyIRL.expert_visitation": [("D", lambda: fx.maxent.expert_visitation([]))],
+    "MaximumEntropyIRL.log_likelihood": [
+        ("D", lambda: fx.maxent.log_likelihood((np.zeros((1, 2), int), np.full((1, 2), 9)), fx.hex_theta)),
+        ("theta", lambda: fx.maxent.log_likelihood(fx.hex_D, np.ones((8, 6)))),
+    ],
+    "MaximumEntropyIRL.iterates": [("phi", lambda: next(fx.maxent.iterates(fx.hex_D, [NAN], fx.hex_theta)))],
+    "MaximumEntropyIRL.optimize": [("phi", lambda: fx.maxent.optimize(fx.hex_D, "phi", fx.hex_theta))],
+    "enumerate_trajectories": [
+        ("start", lambda: enumerate_trajectories(fx.trail.dense_T(), 999, 2)),
+        ("horizon", lambda: enumerate_trajectories(fx.trail.dense_T(), 0, 0)),
+        ("T", lambda: enumerate_trajectories(fx.T, 0, 2)),
+    ],
+    # ------------------------------------------------------------------ GAIL, trust region
+    "GAIL": [
+        ("d", lambda: GAIL(fx.car, fx.car.valley_start, 0, 2, fx.policy)),
+        ("inputs", lambda: GAIL(fx.car, fx.car.valley_start, 5, 2, fx.policy, inputs="pairs")),
+        ("discriminator", lambda: GAIL(fx.car, fx.car.valley_start, 5, 2, fx.policy,
+                                       discriminator=Discriminator(5))),
+        ("gamma", lambda: GAIL(fx.car, fx.car.valley_start, 5, 2, fx.policy, gamma=2.0)),
+        ("problem", lambda: GAIL("car", fx.car.valley_start, 5, 2, fx.policy)),
+        ("b", lambda: GAIL(fx.car, "b", 5, 2, fx.policy)),
+    ],
+    "GAIL.act": [("theta", lambda: fx.gail.act(np.zeros(3)))],
+    "GAIL.simulate": [
+        ("rng", lambda: fx.gail.simulate(fx.theta, None)),
+        ("theta", lambda: fx.gail.simulate(np.full((3, 7), NAN), _rng())),
+    ],
+    "GAIL.rewards": [
+        ("trajectories", lambda: fx.gail.rewards(fx.gail.discriminator.initial_phi(), "tau")),
+        ("phi", lambda: fx.gail.rewards(np.zeros(2), fx.gail_D)),
+    ],
+    "GAIL.advantages": [
+        ("rewards", lambda: fx.gail.advantages(fx.gail_D, np.zeros((1, 1)))),
+        ("rewards", lambda: fx.gail.advantages(fx.gail_D, np.full((2, 8), NAN))),
+        ("trajectories", lambda: fx.gail.advantages("tau", np.zeros((2, 8)))),
+    ],
+    "GAIL.optimize": [
+        ("rng", lambda: fx.gail.optimize(fx.gail_D, fx.theta, rng=None)),
+        ("D", lambda: fx.gail.optimize("D", fx.theta, rng=_rng())),
+        ("theta", lambda: fx.gail.optimize(fx.gail_D, np.full((3, 7), NAN), rng=_rng())),
+        ("phi", lambda: fx.gail.optimize(fx.gail_D, fx.theta, phi=np.zeros(3), rng=_rng())),
+    ],
+    "Discriminator": [("n_inputs", lambda: Discriminator(0)), ("n_hidden", lambda: Discriminator(3, -1))],
+    "Discriminator.initial_phi": [
+        ("rng", lambda: Discriminator(3, 2).initial_phi(None)),
+        ("scale", lambda: Discriminator(3, 2).initial_phi(_rng(), scale=0.0)),
+    ],
+    "Discriminator.check_phi": [("phi", lambda: fx.disc.check_phi(np.zeros(99)))],
+    "Discriminator.check_inputs": [("X", lambda: fx.disc.check_inputs(np.zeros((2, 99))))],
+    "Discriminator.logits": [
+        ("X", lambda: fx.disc.logits(fx.phi, np.full((2, 3), NAN))),
+        ("phi", lambda: fx.disc.logits(np.zeros(2), fx.X)),
+    ],
+    "Discriminator.probability": [("phi", lambda: fx.disc.probability([NAN] * 4, fx.X))],
+    "Discriminator.log_probabilities": [("X", lambda: fx.disc.log_probabilities(fx.phi, np.zeros(3)))],
+    "Discriminator.objective": [("X_policy", lambda: fx.disc.objective(fx.phi, np.zeros((0, 3)), fx.X))],
+    "Discriminator.gradient": [("X_expert", lambda: fx.disc.gradient(fx.phi, fx.X, np.full((2, 3), NAN)))],
+    "Discriminator.accuracy": [
+        ("X_policy", lambda: fx.disc.accuracy(fx.phi, np.zeros((2, 99)), fx.X)),
+        ("X_policy", lambda: fx.disc.accuracy(fx.phi, np.zeros((0, 3)), fx.X)),
+    ],
+    "Discriminator.train": [
+        ("alpha", lambda: fx.disc.train(fx.phi, fx.X, fx.X, 0.0, 2)),
+        ("k_max", lambda: fx.disc.train(fx.phi, fx.X, fx.X, 0.1, -1)),
+        ("X_expert", lambda: fx.disc.train(fx.phi, fx.X, np.zeros((0, 3)), 0.1, 1)),
+    ],
+    "StateActionPairs": [
+        ("psi", lambda: StateActionPairs(psi=3)),
+        ("n_features", lambda: StateActionPairs(n_features=0)),
+    ],
+    "StateActionPairs.pair_inputs": [
+        ("states", lambda: StateActionPairs().pair_inputs(np.zeros(3), [0])),
+        ("actions", lambda: StateActionPairs().pair_inputs(fx.states, np.full(6, 9))),
+    ],
+    "TrajectoryWindows": [("length", lambda: TrajectoryWindows(0)), ("psi", lambda: TrajectoryWindows(2, psi=1))],
+    "surrogate_reward": [
+        ("discriminator", lambda: surrogate_reward("C", fx.phi, fx.X)),
+        ("X", lambda: surrogate_reward(fx.disc, fx.phi, np.zeros((2, 5)))),
+    ],
+    "action_switch_rate": [("trajectories", lambda: action_switch_rate("tau"))],
+    "mountain_car_gail": [
+        ("rng", lambda: mountain_car_gail(None)),
+        ("n_expert", lambda: mountain_car_gail(_rng(), n_expert=0)),
+        ("d", lambda: mountain_car_gail(_rng(), d=0)),
+        ("window", lambda: mountain_car_gail(_rng(), window=0)),
+    ],
+    "run_mountain_car_gail": [
+        ("seed", lambda: run_mountain_car_gail("seed")),
+        ("seed", lambda: run_mountain_car_gail(-1)),
+        ("k_max", lambda: run_mountain_car_gail(0, k_max=0)),
+    ],
+    "TrustRegionUpdate": [
+        ("epsilon", lambda: TrustRegionUpdate(epsilon=0.0)),
+        ("alpha", lambda: TrustRegionUpdate(alpha=1.0)),
+        ("damping", lambda: TrustRegionUpdate(damping=-1.0)),
+    ],
+    "TrustRegionUpdate.surrogate": [
+        ("theta_new", lambda: fx.tru.surrogate(fx.policy, fx.theta, np.zeros(3), fx.states, fx.actions, fx.adv)),
+        ("advantages", lambda: fx.tru.surrogate(fx.policy, fx.theta, fx.theta, fx.states, fx.actions, np.zeros(99))),
+    ],
+    "TrustRegionUpdate.natural_gradient": [
+        ("actions", lambda: fx.tru.natural_gradient(fx.policy, fx.theta, fx.states, np.full(6, 9), fx.adv)),
+        ("lam", lambda: fx.tru.natural_gradient(fx.policy, fx.theta, fx.states, fx.actions, fx.adv, lam=-1.0)),
+    ],
+    "TrustRegionUpdate.fisher_matrix": [
+        ("states", lambda: fx.tru.fisher_matrix(fx.policy, fx.theta, np.zeros(3))),
+        ("policy", lambda: fx.tru.fisher_matrix(None, fx.theta, fx.states)),
+    ],
+    "TrustRegionUpdate.update": [
+        ("policy", lambda: fx.tru.update(None, fx.theta, fx.states, fx.actions, fx.adv)),
+        ("advantages", lambda: fx.tru.update(fx.policy, fx.theta, fx.states, fx.actions, np.full(6, NAN))),
+    ],
+    "conjugate_gradient": [
+        ("Av", lambda: conjugate_gradient(None, [1.0])),
+        ("b", lambda: conjugate_gradient(lambda v: v, [NAN])),
+        ("k_max", lambda: conjugate_gradient(lambda v: v, [1.0], k_max=0)),
+        ("tol", lambda: conjugate_gradient(lambda v: v, [1.0], tol=-1.0)),
+    ],
+    # ------------------------------------------------------------------ Exercise 18.5
+    "elevator_features": [("floors", lambda: elevator_features([NAN]))],
+    "elevator_max_entropy": [
+        ("lobby_share", lambda: elevator_max_entropy(4.6, 2.0)),
+        ("mean_floor", lambda: elevator_max_entropy(99.0)),
+    ],
+    "max_entropy_distribution": [
+        ("Phi", lambda: max_entropy_distribution(np.zeros(3))),
+        ("mu", lambda: max_entropy_distribution(np.zeros((3, 2)), [1.0, 2.0, 3.0])),
+        ("mu", lambda: max_entropy_distribution(np.zeros((3, 2)))),
+    ],
+    "most_entropic": [
+        ("policies", lambda: most_entropic([1, 2])),
+        ("policies", lambda: most_entropic({"A": [0.5, 0.6]})),
+    ],
+    # ------------------------------------------------------------------ Gymnasium
+    "GymnasiumProblem": [
+        ("env", lambda: GymnasiumProblem(3)),
+        ("env", lambda: GymnasiumProblem("NoSuchEnvironment-v9")),
+    ],
+    "GymnasiumProblem.make_env": [("sutton", lambda: fx.cartpole.make_env(sutton=1))],
+    "GymnasiumProblem.is_terminal": [("states", lambda: fx.cartpole.is_terminal(np.zeros((2, 3))))],
+    "GymnasiumProblem.step": [("actions", lambda: fx.cartpole.step(fx.cp_states, [5, 5, 5]))],
+    "GymnasiumProblem.transition": [("rng", lambda: fx.cartpole.transition(fx.cp_states, [0, 1, 0], None))],
+    "GymnasiumProblem.reward": [("actions", lambda: fx.cartpole.reward(fx.cp_states, [0]))],
+    "GymnasiumProblem.initial_states": [("m", lambda: fx.cartpole.initial_states(_rng(), 0))],
+    "GymnasiumProblem.reset_states": [("seeds", lambda: fx.cartpole.reset_states([-1]))],
+    "GymnasiumProblem.observe": [("states", lambda: fx.cartpole.observe(np.zeros(4)))],
+    "GymnasiumProblem.state_from_observation": [
+        ("observations", lambda: fx.cartpole.state_from_observation(np.zeros((2, 7)))),
+    ],
+    "GymnasiumProblem.state_of": [("env", lambda: fx.cartpole.state_of("env"))],
+    "GymnasiumProblem.set_state": [("state", lambda: fx.cartpole.set_state(fx.cp_env, np.zeros(3)))],
+    "GymnasiumAgent": [
+        ("policy", lambda: GymnasiumAgent(3)),
+        ("rng", lambda: GymnasiumAgent(cartpole_expert, rng=3)),
+        ("problem", lambda: GymnasiumAgent(cartpole_expert, problem="CartPole-v1")),
+        ("theta", lambda: GymnasiumAgent(fx.cp_policy, np.zeros((3, 5)))),
+    ],
+    "GymnasiumAgent.probabilities": [("observation", lambda: fx.agent.probabilities(np.zeros((2, 4))))],
+    "GymnasiumAgent.act": [("observation", lambda: fx.agent.act([NAN] * 4))],
+    "gymnasium_episodes": [
+        ("act", lambda: gymnasium_episodes("CartPole-v1", None, [0])),
+        ("seeds", lambda: gymnasium_episodes("CartPole-v1", fx.agent, [])),
+        ("max_steps", lambda: gymnasium_episodes("CartPole-v1", fx.agent, [0], max_steps=0)),
+        ("env", lambda: gymnasium_episodes(3, fx.agent, [0])),
+    ],
+    "check_against_gymnasium": [
+        ("problem", lambda: check_against_gymnasium("CartPole-v1", [0], _rng())),
+        ("seeds", lambda: check_against_gymnasium(fx.cartpole, "0", _rng())),
+        ("rng", lambda: check_against_gymnasium(fx.cartpole, [0], None)),
+    ],
+    "cartpole_expert": [("states", lambda: cartpole_expert(np.zeros((2, 2))))],
+    "cartpole_features": [("states", lambda: cartpole_features([[NAN] * 4]))],
+    # ------------------------------------------------------------------ files and widgets
+    "save_demonstrations": [
+        ("path", lambda: save_demonstrations(fx.tmp / "d.txt", fx.D)),
+        ("D", lambda: save_demonstrations(fx.tmp / "d.csv", "abc")),
+        ("state_names", lambda: save_demonstrations(fx.tmp / "d.csv", fx.D, ["x"])),
+        ("n_actions", lambda: save_demonstrations(fx.tmp / "d.csv", fx.D, n_actions=0)),
+    ],
+    "load_demonstrations": [
+        ("path", lambda: load_demonstrations(fx.tmp / "d.txt")),
+        ("n_actions", lambda: load_demonstrations(fx.csv_file, n_actions=0)),
+        ("state_dim", lambda: load_demonstrations(fx.csv_file, state_dim=0)),
+        ("state_names", lambda: load_demonstrations(fx.csv_file, state_names=["x", "x"])),
+    ],
+    "DrivingWidget": [
+        ("max_steps", lambda: DrivingWidget(max_steps=0)),
+        ("start", lambda: DrivingWidget(start=(5.0, 0.0))),
+        ("rng", lambda: DrivingWidget(rng=3)),
+        ("path", lambda: DrivingWidget(path="")),
+        ("problem", lambda: DrivingWidget(problem="car")),
+    ],
+    "DrivingWidget.press": [("action", lambda: fx.driving.press(5))],
+    "DrivingWidget.drive": [("actions", lambda: fx.driving.drive([7]))],
+    "DrivingWidget.drive_with": [
+        ("policy", lambda: fx.driving.drive_with(3)),
+        ("max_steps", lambda: fx.driving.drive_with(mountain_car_expert, 0)),
+    ],
+    "DrivingWidget.save": [("path", lambda: fx.driving.save(fx.tmp / "drive.txt"))],
+}
+
+# Entries that take no argument at all, so there is no bad input to give them (the walk checks
+# that each really has no parameter besides self / cls).
+NO_INPUT = {
+    # zero-argument functions and alternative constructors
+    "mountain_car_cost", "elevator_policies", "book_style", "MountainCar.gymnasium",
+    # read-only views and conversions of an object already validated at construction
+    "SoftmaxPolicy.initial_theta", "StateBinning.centers", "DiscreteConditionalPolicy.sampler",
+    "Trajectories.visited_states", "Trajectories.taken_actions",
+    "DiscreteBayesianNetwork.n_parameters", "DiscreteBayesianNetwork.joint",
+    "DiscreteMDP.dense_T", "DiscreteMDP.to_sparse", "DiscreteMDP.to_dense",
+    "DiscreteTrajectories.pairs", "TabularPolicy.uniform",
+    "HexWorld.special_states", "HexWorld.centers", "HexWorld.tile_features",
+    "GridWorld.features", "ForkedTrail.all_fork_policies_mu",
+    "LaneChange.right_only", "LaneChange.left_only",
+    "MaxMarginResult.prefix_gaps", "StateActionPairs.absorbing_input",
+    "ImitationTask.initial_theta",
+    # widget buttons and views (state changes without arguments)
+    "LabellingWidget.undo", "LabellingWidget.agreement", "LabellingWidget.render_png",
+    "DrivingWidget.demonstrations", "DrivingWidget.trace", "DrivingWidget.new_run",
+    "DrivingWidget.clear", "DrivingWidget.hold_redraw", "DrivingWidget.figure",
+}
+
+CASES.update({
+    # ------------------------------------------------------------------ Sections 18.7 and 18.8
+    "MountainCarGrid": [
+        ("n_x", lambda: MountainCarGrid(n_x=1)),
+        ("gamma", lambda: MountainCarGrid(gamma=1.0)),
+        ("car", lambda: MountainCarGrid(car="car")),
+        ("noise_std", lambda: MountainCarGrid(noise_std=-1.0)),
+    ],
+    "MountainCarGrid.cells": [("states", lambda: fx.car_grid.cells(np.zeros(2)))],
+    "MountainCarGrid.cell_distribution": [("states", lambda: fx.car_grid.cell_distribution(np.zeros((0, 2))))],
+    "MountainCarGrid.valley_distribution": [("n", lambda: fx.car_grid.valley_distribution(0))],
+    "MountainCarGrid.optimal_policy": [("R", lambda: fx.car_grid.optimal_policy(np.zeros(3)))],
+    "MountainCarGrid.act": [("table", lambda: fx.car_grid.act(np.ones((fx.car_grid.n_states, 3))))],
+    "MountainCarGrid.expected_steps": [
+        ("horizon", lambda: fx.car_grid.expected_steps(fx.grid_table, horizon=0)),
+        ("table", lambda: fx.car_grid.expected_steps(np.ones((2, 2)))),
+    ],
+    "MountainCarGrid.trajectories": [
+        ("tau", lambda: fx.car_grid.trajectories("tau")),
+        ("fill_action", lambda: fx.car_grid.trajectories(fx.traj, fill_action=5)),
+        ("d", lambda: fx.car_grid.trajectories(fx.traj, d=99)),
+    ],
+    "MountainCarGrid.tile_features": [("n_tiles_x", lambda: fx.car_grid.tile_features(0))],
+    "discretization_report": [
+        ("grid", lambda: discretization_report("grid", _rng())),
+        ("m", lambda: discretization_report(fx.car_grid, _rng(), m=0)),
+        ("rng", lambda: discretization_report(fx.car_grid, None)),
+    ],
+    "grid_act": [
+        ("grid", lambda: grid_act("grid", fx.grid_table)),
+        ("table", lambda: grid_act(fx.car_grid, np.ones((2, 2)))),
+    ],
+    "rollout_assigned": [
+        ("acts", lambda: rollout_assigned(fx.car, [], [0], fx.states[:1], 5, _rng())),
+        ("assignment", lambda: rollout_assigned(fx.car, [_expert_act], [3], fx.states[:1], 5, _rng())),
+        ("starts", lambda: rollout_assigned(fx.car, [_expert_act], [0], [[NAN, 0.0]], 5, _rng())),
+    ],
+    "rollout_mixture": [
+        ("lam", lambda: rollout_mixture(fx.car, [_expert_act], [0.5], fx.car.valley_start, 2, 5, _rng())),
+        ("m", lambda: rollout_mixture(fx.car, [_expert_act], [1.0], fx.car.valley_start, 0, 5, _rng())),
+    ],
+    "SummarySetting": [
+        ("n_expert", lambda: SummarySetting(n_expert=7)),
+        ("smile_beta", lambda: SummarySetting(smile_beta=1.0)),
+        ("grid", lambda: SummarySetting(grid="grid")),
+    ],
+    "Summary.values": [("name", lambda: fx.summary.values("zzz"))],
+    "Summary.mean_and_se": [("name", lambda: fx.summary.mean_and_se("zzz"))],
+    "run_summary": [
+        ("setting", lambda: run_summary("setting")),
+        ("seeds", lambda: run_summary(seeds=[])),
+        ("methods", lambda: run_summary(methods=["nope"])),
+    ],
+})
+NO_INPUT |= {"MountainCarGrid.sample_points", "MountainCarGrid.expert_table", "Summary.table"}
+
+# PENDING (helper E's modules, which this sweep may not edit): cases that fail today because
+# the module lacks the check. They run as strict xfails, so they show in every test report and
+# turn into failures the moment the check lands (then move them into CASES). Reported to the
+# lead in issue 6's report.
+PENDING_E_CASES: dict[str, list[tuple[str, Callable]]] = {
+    # plain result records without __post_init__: a NaN or a negative count is accepted
+    "DiscretizationReport": [("n_states", lambda: DiscretizationReport(-1, NAN, NAN, NAN, NAN, NAN, -1, -1))],
+    "MethodRun": [("success", lambda: MethodRun("BC", 0, NAN, NAN, NAN, -1, -1, -1, NAN, None))],
+    "Summary": [("setting", lambda: Summary("setting", (), (), {}, np.zeros(0), np.zeros(0)))],
+}
+PENDING_E: set[str] = set(PENDING_E_CASES)
+
+
+# =============================================================================== the walk
+def public_entries() -> dict[str, object]:
+    """Every public class and function of chapter18, and the public methods each class defines."""
+    out: dict[str, object] = {}
+    for name in chapter18.__all__:
+        obj = getattr(chapter18, name)
+        if inspect.isclass(obj):
+            out[name] = obj
+            fields = {f.name for f in dataclasses.fields(obj)} if dataclasses.is_dataclass(obj) else set()
+            for attr, value in vars(obj).items():
+                if attr.startswith("_") or attr in fields:
+                    continue
+                if isinstance(value, (staticmethod, classmethod)):
+                    value = value.__func__
+                if inspect.isfunction(value):
+                    out[f"{name}.{attr}"] = value
+        elif inspect.isfunction(obj):
+            out[name] = obj
+    return out
+
+
+ENTRIES = public_entries()
+
+
+# Public methods whose docstring has no "Book:" line yet, and why it cannot be added here.
+# (tests/test_package.py checks the exports; this checks their methods too.)
+BOOK_LINE_PENDING = {
+    # the notebooks print these sources with inspect.getsource, so an edit changes their outputs
+    "BehavioralCloning.iterates": "18.1 notebook shows the class source",
+    "CostSensitiveClassification.optimize": "18.8 notebook shows the method source",
+    # helper E's module (Section 18.7), not editable by this sweep
+    "Summary.values": "chapter18/summary.py",
+    "Summary.mean_and_se": "chapter18/summary.py",
+    "Summary.table": "chapter18/summary.py",
+}
+
+
+def test_every_public_entry_cites_the_book():
+    missing = {e for e, obj in ENTRIES.items() if "Book:" not in (inspect.getdoc(obj) or "")}
+    assert missing == set(BOOK_LINE_PENDING), (
+        f"without a 'Book:' line: {sorted(missing - set(BOOK_LINE_PENDING))}; "
+        f"now fixed, drop from BOOK_LINE_PENDING: {sorted(set(BOOK_LINE_PENDING) - missing)}"
+    )
+
+
+def _takes_no_input(obj) -> bool:
+    params = list(inspect.signature(obj).parameters.values())
+    return all(p.name in ("self", "cls") for p in params)
+
+
+def test_every_public_entry_has_a_bad_input_case():
+    missing = sorted(e for e in ENTRIES if e not in CASES and e not in NO_INPUT and e not in PENDING_E)
+    assert not missing, f"public entries without a registered bad-input case: {missing}"
+
+
+def test_the_registry_names_only_real_entries():
+    unknown = sorted((set(CASES) | NO_INPUT | set(PENDING_E_CASES)) - set(ENTRIES))
+    assert not unknown, f"registered entries that are not public: {unknown}"
+    assert not set(CASES) & NO_INPUT, "an entry cannot both have cases and take no input"
+
+
+@pytest.mark.parametrize("entry", sorted(NO_INPUT))
+def test_no_input_entries_really_take_none(entry):
+    assert entry in ENTRIES
+    assert _takes_no_input(ENTRIES[entry]), f"{entry} takes arguments: give it a bad-input case"
+
+
+def _all_cases():
+    pending = pytest.mark.xfail(strict=True, reason="pending: helper E's module lacks this check")
+    for table, marks in ((CASES, ()), (PENDING_E_CASES, (pending,))):
+        for entry, cases in sorted(table.items()):
+            for i, (arg, call) in enumerate(cases):
+                yield pytest.param(entry, arg, call, id=f"{entry}-{arg}-{i}", marks=marks)
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # a silent NaN often announces itself so
+@pytest.mark.parametrize(("entry", "arg", "call"), list(_all_cases()))
+def test_bad_input_is_refused_with_a_message_naming_it(entry, arg, call):
+    with pytest.raises((ValueError, TypeError)) as info:
+        call()
+    message = str(info.value)
+    assert re.search(rf"(?<![A-Za-z0-9_]){re.escape(arg)}(?![A-Za-z0-9_])", message), (
+        f"{entry}: the message does not name {arg!r}: {type(info.value).__name__}: {message}"
+    )

@@ -21,6 +21,7 @@ __all__ = [
     "check_finite_float",
     "check_in_open_interval",
     "check_nonnegative_float",
+    "check_nonnegative_int",
     "check_positive_float",
     "check_positive_int",
     "check_probability",

@@ -57,7 +57,10 @@ class BehavioralCloning:
         return g.mean(axis=0)
 
     def iterates(self, D, theta) -> Iterator[np.ndarray]:
-        """Yield theta after each of the k_max iterations (for learning curves)."""
+        """Yield theta after each of the k_max iterations (for learning curves).
+
+        Book: the loop of Algorithm 18.1, one iteration at a time.
+        """
         states, actions = _pairs(D)
         theta = _theta(theta)
         for _ in range(self.k_max):
@@ -139,7 +142,10 @@ class CostSensitiveClassification:
         return float((self.costs(states, actions) * P).sum(axis=1).mean())
 
     def optimize(self, D, theta) -> np.ndarray:
-        """Return theta after k_max descent steps on J; D and theta are left unchanged."""
+        """Return theta after k_max descent steps on J; D and theta are left unchanged.
+
+        Book: Exercise 18.2 (the minimization of its solution, by gradient descent).
+        """
         states, actions = _pairs(D)
         theta = _theta(theta)
         C = self.costs(states, actions)

@@ -244,7 +244,10 @@ class MaximumEntropyIRL:
         """
         phi = check_array("phi", phi, ndim=1, nonempty=True)
         n_D = _trajectory_arrays(D, self.problem.n_states, self.problem.n_actions)[0].shape[0]
-        b = self.discounted_state_visitations(theta) if visitation is None else visitation
+        if visitation is None:
+            b = self.discounted_state_visitations(theta)
+        else:
+            b = check_array("visitation", visitation, shape=(self.problem.n_states,))
         P = self.policy_table(theta)
         G = self.reward_gradients(phi)
         model = np.einsum("s,sa,sak->k", b, P, G)

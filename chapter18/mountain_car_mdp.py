@@ -49,7 +49,9 @@ from chapter18._validation import (
     check_array,
     check_in_open_interval,
     check_nonnegative_float,
+    check_nonnegative_int,
     check_positive_int,
+    check_probability,
     check_rng,
     check_states,
 )
@@ -430,6 +432,15 @@ class DiscretizationReport:
     expert_success: float
     deterministic_steps: int  # the grid-optimal policy from (-0.5, 0), deterministic car
     expert_deterministic_steps: int  # the expert from (-0.5, 0), deterministic car (218)
+
+    def __post_init__(self) -> None:
+        check_positive_int("n_states", self.n_states)
+        for name in ("grid_steps", "car_steps", "expert_steps"):
+            check_nonnegative_float(name, getattr(self, name))
+        for name in ("car_success", "expert_success"):
+            check_probability(name, getattr(self, name))
+        for name in ("deterministic_steps", "expert_deterministic_steps"):
+            check_nonnegative_int(name, getattr(self, name))
 
 
 def discretization_report(grid: MountainCarGrid, rng: np.random.Generator, m: int = 100,

@@ -40,10 +40,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chapter18._validation import (
+    check_array,
+    check_callable,
     check_in_open_interval,
     check_nonnegative_float,
+    check_nonnegative_int,
     check_positive_float,
     check_positive_int,
+    check_probability,
 )
 from chapter18.behavioral_cloning import BehavioralCloning
 from chapter18.mdp import DynamicProgrammingRL, TabularPolicy
@@ -149,6 +153,21 @@ class MethodRun:
     probabilities: Callable = field(repr=False)
     trajectories: Trajectories | None = field(default=None, repr=False)  # the scoring rollouts
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.method, str) or not self.method:
+            raise TypeError(f"method must be a method name, got {self.method!r}")
+        check_nonnegative_int("seed", self.seed)
+        check_probability("success", self.success)
+        check_nonnegative_float("mean_steps", self.mean_steps)
+        if not (np.isnan(self.steps_to_goal) or self.steps_to_goal >= 0):  # NaN: no rollout arrived
+            raise ValueError(f"steps_to_goal must be non-negative or NaN, got {self.steps_to_goal!r}")
+        for name in ("demonstration_pairs", "expert_queries", "simulator_rollouts"):
+            check_nonnegative_int(name, getattr(self, name))
+        check_nonnegative_float("seconds", self.seconds)
+        check_callable("probabilities", self.probabilities)
+        if self.trajectories is not None and not isinstance(self.trajectories, Trajectories):
+            raise TypeError("trajectories must be Trajectories or None")
+
     @property
     def expert_labels(self) -> int:
         """Every expert label used: demonstration pairs plus queries."""
@@ -169,8 +188,22 @@ class Summary:
     expert_success: np.ndarray = field(repr=False)  # the expert from the same starts, (seeds,)
     expert_steps: np.ndarray = field(repr=False)  # its mean steps to the goal, (seeds,)
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.setting, SummarySetting):
+            raise TypeError(f"setting must be a SummarySetting, got {type(self.setting).__name__}")
+        if not self.methods or not self.seeds:
+            raise ValueError("methods and seeds must not be empty")
+        missing = [(m, s) for m in self.methods for s in self.seeds if (m, s) not in self.runs]
+        if missing:
+            raise ValueError(f"runs must hold a MethodRun for every (method, seed), missing {missing[:3]}")
+        for name in ("expert_success", "expert_steps"):
+            check_array(name, getattr(self, name), shape=(len(self.seeds),))
+
     def values(self, name: str) -> np.ndarray:
-        """The ``MethodRun`` attribute ``name`` for every method and seed, (methods, seeds)."""
+        """The ``MethodRun`` attribute ``name`` for every method and seed, (methods, seeds).
+
+        Book: Section 18.7 (the numbers behind its comparison).
+        """
         if name not in ("success", "mean_steps", "steps_to_goal", "demonstration_pairs", "expert_queries",
                         "simulator_rollouts", "seconds", "expert_labels"):
             raise ValueError(f"name must be a MethodRun measure, got {name!r}")
@@ -180,6 +213,7 @@ class Summary:
         """Mean over seeds and its standard error (ddof 1; 0 with one seed), each (methods,).
 
         NaN entries (steps to the goal of a run that never arrived) are left out.
+        Book: Section 18.7 (error bars over the seeds).
         """
         v = self.values(name)
         n = np.sum(~np.isnan(v), axis=1)
@@ -190,7 +224,10 @@ class Summary:
         return mean, se
 
     def table(self) -> list[dict]:
-        """One row per method: means over seeds (and standard errors) of every measure."""
+        """One row per method: means over seeds (and standard errors) of every measure.
+
+        Book: Section 18.7 (the table of the summary notebook).
+        """
         rows = []
         stats = {name: self.mean_and_se(name) for name in
                  ("success", "steps_to_goal", "mean_steps", "demonstration_pairs", "expert_queries",

@@ -368,7 +368,7 @@ class _Fixtures:
     def cp_env(self):
         return self.cartpole.make_env()
 
-    # -- Sections 18.7 and 18.8 (helper E's modules)
+    # -- Sections 18.7 and 18.8
     @cached_property
     def car_grid(self):
         return MountainCarGrid(n_x=4, n_v=5, n_sub=2)
@@ -379,7 +379,8 @@ class _Fixtures:
 
     @cached_property
     def summary(self):
-        return Summary(SummarySetting(), ("BC",), (0,), {}, np.zeros(1), np.zeros(1))
+        run = MethodRun("BC", 0, 1.0, 140.0, 140.0, 100, 0, 0, 0.1, lambda s: np.full((len(s), 3), 1 / 3))
+        return Summary(SummarySetting(), ("BC",), (0,), {("BC", 0): run}, np.ones(1), np.full(1, 140.0))
 
     # -- files and widgets
     @cached_property
@@ -868,6 +869,7 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
     "MaximumEntropyIRL.gradient": [
         ("phi", lambda: fx.maxent.gradient(fx.hex_D, [NAN] * 7, fx.hex_theta)),
         ("D", lambda: fx.maxent.gradient([], fx.hex_phi, fx.hex_theta)),
+        ("visitation", lambda: fx.maxent.gradient(fx.hex_D, fx.hex_phi, fx.hex_theta, visitation=np.ones(3))),
     ],
     "MaximumEntropyIRL.expert_visitation": [("D", lambda: fx.maxent.expert_visitation([]))],
     "MaximumEntropyIRL.log_likelihood": [
@@ -1148,17 +1150,14 @@ CASES.update({
 })
 NO_INPUT |= {"MountainCarGrid.sample_points", "MountainCarGrid.expert_table", "Summary.table"}
 
-# PENDING (helper E's modules, which this sweep may not edit): cases that fail today because
-# the module lacks the check. They run as strict xfails, so they show in every test report and
-# turn into failures the moment the check lands (then move them into CASES). Reported to the
-# lead in issue 6's report.
-PENDING_E_CASES: dict[str, list[tuple[str, Callable]]] = {
-    # plain result records without __post_init__: a NaN or a negative count is accepted
-    "DiscretizationReport": [("n_states", lambda: DiscretizationReport(-1, NAN, NAN, NAN, NAN, NAN, -1, -1))],
-    "MethodRun": [("success", lambda: MethodRun("BC", 0, NAN, NAN, NAN, -1, -1, -1, NAN, None))],
-    "Summary": [("setting", lambda: Summary("setting", (), (), {}, np.zeros(0), np.zeros(0)))],
-}
-PENDING_E: set[str] = set(PENDING_E_CASES)
+# The summary's result records (Section 18.7) check their fields too.
+CASES.update({
+    "DiscretizationReport": [("n_states", lambda: DiscretizationReport(-1, 1.0, 1.0, 1.0, 1.0, 1.0, 1, 1)),
+                             ("car_success", lambda: DiscretizationReport(10, 1.0, 1.0, 1.5, 1.0, 1.0, 1, 1))],
+    "MethodRun": [("success", lambda: MethodRun("BC", 0, NAN, 1.0, 1.0, 1, 1, 1, 1.0, lambda s: s)),
+                  ("expert_queries", lambda: MethodRun("BC", 0, 1.0, 1.0, 1.0, 1, -1, 1, 1.0, lambda s: s))],
+    "Summary": [("setting", lambda: Summary("setting", ("BC",), (0,), {}, np.zeros(1), np.zeros(1)))],
+})
 
 
 # =============================================================================== the walk
@@ -1187,23 +1186,9 @@ ENTRIES = public_entries()
 
 # Public methods whose docstring has no "Book:" line yet, and why it cannot be added here.
 # (tests/test_package.py checks the exports; this checks their methods too.)
-BOOK_LINE_PENDING = {
-    # the notebooks print these sources with inspect.getsource, so an edit changes their outputs
-    "BehavioralCloning.iterates": "18.1 notebook shows the class source",
-    "CostSensitiveClassification.optimize": "18.8 notebook shows the method source",
-    # helper E's module (Section 18.7), not editable by this sweep
-    "Summary.values": "chapter18/summary.py",
-    "Summary.mean_and_se": "chapter18/summary.py",
-    "Summary.table": "chapter18/summary.py",
-}
-
-
 def test_every_public_entry_cites_the_book():
-    missing = {e for e, obj in ENTRIES.items() if "Book:" not in (inspect.getdoc(obj) or "")}
-    assert missing == set(BOOK_LINE_PENDING), (
-        f"without a 'Book:' line: {sorted(missing - set(BOOK_LINE_PENDING))}; "
-        f"now fixed, drop from BOOK_LINE_PENDING: {sorted(set(BOOK_LINE_PENDING) - missing)}"
-    )
+    missing = sorted(e for e, obj in ENTRIES.items() if "Book:" not in (inspect.getdoc(obj) or ""))
+    assert not missing, f"public entries without a 'Book:' line in their docstring: {missing}"
 
 
 def _takes_no_input(obj) -> bool:
@@ -1212,12 +1197,12 @@ def _takes_no_input(obj) -> bool:
 
 
 def test_every_public_entry_has_a_bad_input_case():
-    missing = sorted(e for e in ENTRIES if e not in CASES and e not in NO_INPUT and e not in PENDING_E)
+    missing = sorted(e for e in ENTRIES if e not in CASES and e not in NO_INPUT)
     assert not missing, f"public entries without a registered bad-input case: {missing}"
 
 
 def test_the_registry_names_only_real_entries():
-    unknown = sorted((set(CASES) | NO_INPUT | set(PENDING_E_CASES)) - set(ENTRIES))
+    unknown = sorted((set(CASES) | NO_INPUT) - set(ENTRIES))
     assert not unknown, f"registered entries that are not public: {unknown}"
     assert not set(CASES) & NO_INPUT, "an entry cannot both have cases and take no input"
 
@@ -1229,11 +1214,9 @@ def test_no_input_entries_really_take_none(entry):
 
 
 def _all_cases():
-    pending = pytest.mark.xfail(strict=True, reason="pending: helper E's module lacks this check")
-    for table, marks in ((CASES, ()), (PENDING_E_CASES, (pending,))):
-        for entry, cases in sorted(table.items()):
-            for i, (arg, call) in enumerate(cases):
-                yield pytest.param(entry, arg, call, id=f"{entry}-{arg}-{i}", marks=marks)
+    for entry, cases in sorted(CASES.items()):
+        for i, (arg, call) in enumerate(cases):
+            yield pytest.param(entry, arg, call, id=f"{entry}-{arg}-{i}")
 
 
 @pytest.mark.filterwarnings("error::RuntimeWarning")  # a silent NaN often announces itself so

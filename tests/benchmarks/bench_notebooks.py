@@ -22,8 +22,10 @@ def _execute(path: Path) -> float:
 
     nb = nbformat.read(path, as_version=4)
     start = time.perf_counter()  # executed in memory: the committed file is not touched
-    NotebookClient(nb, timeout=600, kernel_name="python3",
-                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    client = NotebookClient(nb, timeout=600, kernel_name="python3",
+                            resources={"metadata": {"path": str(path.parent)}})
+    client.comm_open_handlers = {"jupyter.widget": lambda msg: None}  # as tests/tools/notebooks.py
+    client.execute()
     return time.perf_counter() - start
 
 

@@ -6,7 +6,9 @@ the per-step Python overhead of the dynamics is paid once instead of seven times
 policy is still called on its own rows (target ours: at least 1.5x);
 (2) building the discretized mountain car's sparse T (30 x 31 cells, 16 points per cell, one
 vectorized pass per action) against stepping the same points one cell at a time, the loop a
-direct transcription of Ulam's method would write (target ours: at least 10x).
+direct transcription of Ulam's method would write (target ours: at least 10x);
+(3) the summary's compute-time column, each method's learning time on one seed beside BC's (the
+18.7 notebook prints these but does not commit them, as they change from run to run).
 """
 
 from __future__ import annotations
@@ -87,5 +89,18 @@ def _grid_construction() -> list[Result]:
     )]
 
 
+def _learning_times() -> list[Result]:
+    """The summary's compute-time column: each method's learning wall time on seed 0, against BC's."""
+    from chapter18.summary import run_summary
+
+    summary = run_summary(seeds=(0,))
+    seconds = {m: summary.runs[(m, 0)].seconds for m in summary.methods}
+    return [Result(
+        name=f"summary: {m} learning (seed 0)", value=seconds[m],
+        baseline_name="BC" if m != "BC" else None, baseline_value=None if m == "BC" else seconds["BC"],
+        target="", met=None,
+    ) for m in summary.methods]
+
+
 def run() -> list[Result]:
-    return _batched_scoring() + _grid_construction()
+    return _batched_scoring() + _grid_construction() + _learning_times()

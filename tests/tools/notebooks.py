@@ -40,6 +40,9 @@ LANGUAGE_INFO = {
 WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
 ABSOLUTE_PATH = re.compile(r"(/root/|/home/|/tmp/|/work/|/Users/|site-packages)")
 KEEP_CELL_METADATA = ("tags",)
+# A cell whose output differs from run to run by nature (wall-clock timings) carries this tag
+# and `nbval-ignore-output`; its output is dropped on save so `make notebooks` is repeatable.
+VARIES_TAG = "output-varies"
 
 
 def normalize(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
@@ -55,6 +58,8 @@ def normalize(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
             cell.pop("outputs", None)
             cell.pop("execution_count", None)
             continue
+        if VARIES_TAG in cell.metadata.get("tags", []):
+            cell.outputs = []  # wall-clock timings and the like: shown when run, never committed
         for out in cell.get("outputs", []):
             data = out.get("data")
             if data and WIDGET_MIME in data:
@@ -106,6 +111,11 @@ def execute(path: Path, timeout: int = 600) -> tuple[str, float, list[str]]:
         allow_errors=True,
         resources={"metadata": {"path": str(path.parent)}},
     )
+    # No frontend emulation of ipywidgets' Output widget: nbclient would answer the kernel's
+    # widget messages on the shell channel while it awaits a reply on the same socket, which
+    # now and then left it waiting forever after an `interact` cell. Widget state is not saved
+    # anyway (see `normalize`), so nothing is lost.
+    client.comm_open_handlers = {"jupyter.widget": lambda msg: None}
     client.execute()
     seconds = time.perf_counter() - start
     nb = normalize(nb)

@@ -132,10 +132,13 @@ def check_array(
     """
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name} must be an array of numbers, got {type(value).__name__}")
-    try:
-        arr = np.asarray(value, dtype=dtype)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be an array of numbers ({exc})") from None
+    if type(value) is np.ndarray and value.dtype == dtype:
+        arr = value  # the common case inside the package's loops: nothing to convert
+    else:
+        try:
+            arr = np.asarray(value, dtype=dtype)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"{name} must be an array of numbers ({exc})") from None
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
     if shape is not None:
@@ -146,7 +149,7 @@ def check_array(
             raise ValueError(f"{name} must have shape {want_txt}, got {arr.shape}")
     if nonempty and arr.size == 0:
         raise ValueError(f"{name} must not be empty")
-    if finite and np.issubdtype(arr.dtype, np.floating) and not np.all(np.isfinite(arr)):
+    if finite and arr.dtype.kind in "fc" and not np.isfinite(arr).all():
         raise ValueError(f"{name} must contain only finite numbers (found NaN or inf)")
     return arr
 
@@ -166,13 +169,10 @@ def check_actions(name: str, value: Any, n_actions: int, n: int | None = None) -
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name} must be an array of integer action indices")
     arr = np.asarray(value)
-    if arr.dtype == bool or not (
-        np.issubdtype(arr.dtype, np.integer)
-        or (
-            np.issubdtype(arr.dtype, np.floating)
-            and np.all(np.isfinite(arr))
-            and np.all(arr == np.round(arr))
-        )
+    kind = arr.dtype.kind  # 'i'/'u' integers, 'f' floats, 'b' bools (refused)
+    if not (
+        kind in "iu"
+        or (kind == "f" and np.isfinite(arr).all() and (arr == np.round(arr)).all())
     ):
         raise TypeError(
             f"{name} must hold integer action indices in {{0, ..., {n_actions - 1}}}, "
@@ -183,7 +183,7 @@ def check_actions(name: str, value: Any, n_actions: int, n: int | None = None) -
     if n is not None and arr.shape[0] != n:
         raise ValueError(f"{name} must have length {n} (one action per state), got {arr.shape[0]}")
     arr = arr.astype(np.int64, copy=False)
-    if arr.size and (arr.min() < 0 or arr.max() >= n_actions):
+    if arr.size and (arr.min() < 0 or arr.max() >= n_actions):  # one pass each, no temporaries
         bad = arr[(arr < 0) | (arr >= n_actions)][0]
         raise ValueError(
             f"{name} must hold action indices in {{0, ..., {n_actions - 1}}}, found {bad}"

@@ -129,18 +129,26 @@ class MountainCar:
 
         Book: Appendix F.4's goal x >= 0.6.
         """
-        s = self.check_states(states)
-        return (s[:, 0] >= self.goal) & (s[:, 1] >= self.goal_velocity)
+        return self._terminal(self.check_states(states))
 
     def reward(self, states, actions=None) -> np.ndarray:
         """R(s) = -1 before the goal, 0 at the goal (the action does not matter), shape (n,).
 
         Book: Appendix F.4's reward.
         """
-        done = self.is_terminal(states)
+        s = self.check_states(states)
         if actions is not None:  # unused, but a wrong one is still refused
-            self.check_actions(actions, done.shape[0])
-        return np.where(done, 0.0, -1.0)
+            self.check_actions(actions, s.shape[0])
+        return self._reward(s)
+
+    # The unchecked kernels below are what the public methods run after checking their inputs;
+    # `chapter18.rollouts.rollout`, which checks its states and actions itself, calls them
+    # directly (they are most of its time per step otherwise).
+    def _terminal(self, s: np.ndarray) -> np.ndarray:
+        return (s[:, 0] >= self.goal) & (s[:, 1] >= self.goal_velocity)
+
+    def _reward(self, s: np.ndarray) -> np.ndarray:
+        return np.where(self._terminal(s), 0.0, -1.0)
 
     def _step(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         x, v = s[:, 0], s[:, 1]
@@ -151,8 +159,7 @@ class MountainCar:
         v_new = _clamp(v_new, self.v_min, self.v_max)
         if self.zero_speed_at_left_wall:
             v_new = np.where((x_new == self.x_min) & (v_new < 0), 0.0, v_new)
-        done = (x >= self.goal) & (v >= self.goal_velocity)
-        return np.where(done[:, None], s, np.stack([x_new, v_new], axis=1))
+        return np.where(self._terminal(s)[:, None], s, np.stack([x_new, v_new], axis=1))
 
     def step(self, states, actions) -> np.ndarray:
         """The deterministic next states (n, 2); states at the goal stay where they are.
@@ -174,6 +181,9 @@ class MountainCar:
         s = self.check_states(states)
         a = self.check_actions(actions, s.shape[0])
         check_rng("rng", rng)
+        return self._transition(s, a, rng)
+
+    def _transition(self, s: np.ndarray, a: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         nxt = self._step(s, a)
         if self.noise_std == 0.0:
             return nxt
@@ -181,8 +191,7 @@ class MountainCar:
         noisy = nxt + noise
         noisy[:, 0] = _clamp(noisy[:, 0], self.x_min, self.x_max)
         noisy[:, 1] = _clamp(noisy[:, 1], self.v_min, self.v_max)
-        done = (s[:, 0] >= self.goal) & (s[:, 1] >= self.goal_velocity)
-        return np.where(done[:, None], s, noisy)
+        return np.where(self._terminal(s)[:, None], s, noisy)
 
     # ------------------------------------------------------------------- initial distributions
     def valley_start(self, rng: np.random.Generator, n: int) -> np.ndarray:

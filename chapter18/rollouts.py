@@ -163,6 +163,7 @@ def rollout(
             f"(see chapter18.rollouts), got {type(problem).__name__}"
         )
     sdim, n_actions = problem.state_dim, problem.n_actions
+    terminal, advance, reward = _kernels(problem, noisy)
     s = sample_starts(b, rng, m, sdim)
     states = np.empty((m, d + 1, sdim))
     actions = np.full((m, d), -1, dtype=np.int64)
@@ -170,17 +171,35 @@ def rollout(
     rewards = np.zeros((m, d))
     states[:, 0] = s
     for t in range(d):
-        live = ~problem.is_terminal(s)
+        live = ~terminal(s)
         if not live.any():
             states[:, t + 1 :] = s[:, None, :]
             break
         idx = np.flatnonzero(live)
-        a = check_actions("act(states, rng)", act(s[idx], rng), n_actions, idx.size)
-        nxt = problem.transition(s[idx], a, rng) if noisy else problem.step(s[idx], a)
+        s_live = s[idx]
+        a = check_actions("act(states, rng)", act(s_live, rng), n_actions, idx.size)
+        nxt = advance(s_live, a, rng)
         actions[idx, t] = a
         active[idx, t] = True
-        rewards[idx, t] = problem.reward(s[idx], a)
-        s = s.copy()
-        s[idx] = nxt
+        rewards[idx, t] = reward(s_live, a)
         states[:, t + 1] = s
+        states[idx, t + 1] = nxt
+        s = states[:, t + 1]
     return Trajectories(states, actions, active, rewards)
+
+
+def _kernels(problem, noisy: bool):
+    """(terminal, advance, reward) for one step of ``rollout``.
+
+    A problem may offer unchecked kernels ``_terminal(s)``, ``_step(s, a)``,
+    ``_transition(s, a, rng)`` and ``_reward(s)`` (``MountainCar`` does): the rollout has checked
+    its start states and checks every action ``act`` returns, and the kernels only ever see the
+    states they produced, so checking them again at each step would only cost time. Otherwise
+    the problem's public methods are used.
+    """
+    names = ("_terminal", "_step", "_transition", "_reward")
+    if all(callable(getattr(problem, n, None)) for n in names):
+        advance = problem._transition if noisy else (lambda s, a, rng: problem._step(s, a))
+        return problem._terminal, advance, (lambda s, a: problem._reward(s))
+    advance = problem.transition if noisy else (lambda s, a, rng: problem.step(s, a))
+    return problem.is_terminal, advance, problem.reward

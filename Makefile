@@ -25,9 +25,15 @@ $(STAMP): environment.txt pyproject.toml
 figures: $(STAMP)
 	$(PY) -m chapter18.figures
 
-## test: unit and property tests, then every notebook under strict nbval, on 2 workers
+## test: unit and property tests, then every notebook under strict nbval, on 2 workers.
+## nbval compares text outputs only (never images), so the kernels under test are configured
+## not to render inline PNGs (a profile in .venv); the drawing code itself is exercised by
+## tests/test_figures.py, which renders every figure and compares it with the committed bytes.
+TEST_IPYTHONDIR := $(VENV)/ipython-test
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist loadgroup $(PYTEST_NBVAL) tests notebooks
+	@mkdir -p $(TEST_IPYTHONDIR)/profile_default
+	@echo 'c.InlineBackend.figure_formats = set()' > $(TEST_IPYTHONDIR)/profile_default/ipython_kernel_config.py
+	IPYTHONDIR=$(CURDIR)/$(TEST_IPYTHONDIR) $(PY) -m pytest -q -n 2 --dist loadgroup $(PYTEST_NBVAL) tests notebooks
 
 ## unit: the unit and property tests only (quick)
 unit: $(STAMP)

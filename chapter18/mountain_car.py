@@ -159,7 +159,12 @@ class MountainCar:
         v_new = _clamp(v_new, self.v_min, self.v_max)
         if self.zero_speed_at_left_wall:
             v_new = np.where((x_new == self.x_min) & (v_new < 0), 0.0, v_new)
-        return np.where(self._terminal(s)[:, None], s, np.stack([x_new, v_new], axis=1))
+        out = np.empty_like(s)
+        out[:, 0], out[:, 1] = x_new, v_new
+        done = self._terminal(s)
+        if done.any():  # the goal is absorbing
+            out[done] = s[done]
+        return out
 
     def step(self, states, actions) -> np.ndarray:
         """The deterministic next states (n, 2); states at the goal stay where they are.
@@ -191,7 +196,10 @@ class MountainCar:
         noisy = nxt + noise
         noisy[:, 0] = _clamp(noisy[:, 0], self.x_min, self.x_max)
         noisy[:, 1] = _clamp(noisy[:, 1], self.v_min, self.v_max)
-        return np.where(self._terminal(s)[:, None], s, noisy)
+        done = self._terminal(s)
+        if done.any():  # no noise at the absorbing goal
+            noisy[done] = s[done]
+        return noisy
 
     # ------------------------------------------------------------------- initial distributions
     def valley_start(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -260,6 +268,7 @@ def mountain_car_features(states, standardize: bool = True) -> np.ndarray:
     if standardize:
         x = (x - _X_CENTER) / _X_HALF
         v = (v - _V_CENTER) / _V_HALF
-    return np.stack(
-        [(v > 0).astype(float), (v < 0).astype(float), x, x * x, v, v * v, x * v], axis=1
-    )
+    F = np.empty((s.shape[0], 7))  # filled column by column: cheaper than np.stack per step
+    F[:, 0], F[:, 1], F[:, 2], F[:, 3] = v > 0, v < 0, x, x * x
+    F[:, 4], F[:, 5], F[:, 6] = v, v * v, x * v
+    return F

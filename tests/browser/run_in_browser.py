@@ -17,12 +17,12 @@ What ``make browser-test`` runs. It
    run, and checks that
    - no cell shows an error or anything on stderr, and no widget failed to display;
    - every interactive cell (one that calls ``interact`` or shows a widget, from the notebook's
-     source and committed outputs) renders controls in the page: a slider or buttons;
-   - moving one of its sliders (arrow keys on the handle) or clicking one of its buttons changes
-     what the cell shows: its figure (compared pixel by pixel), or its text where it shows no
-     figure. Sliders are tried first, then plain buttons, then toggles and play controls, up to
-     six controls; a widget that records clicks, such as the labelling widget, must show the
-     click;
+     source and committed outputs) renders controls in the page: a slider, a dropdown or buttons;
+   - moving one of its sliders (arrow keys on the handle), clicking one of its buttons or choosing
+     another option of a dropdown changes what the cell shows: its figure (compared pixel by
+     pixel), or its text where it shows no figure. Sliders are tried first, then plain buttons,
+     then toggles and play controls, then dropdowns, up to six controls; a widget that records
+     clicks, such as the labelling widget, must show the click;
 4. saves a screenshot of each notebook (and of each interactive cell) in a temporary folder and
    prints where. Exit status 0 when every check passed.
 
@@ -83,7 +83,7 @@ LAB_SETTINGS = {
 
 CONTROLS = (
     ".widget-slider, .jupyter-widget-slider, .noUi-target, button.jupyter-button, "
-    ".widget-button, .widget-toggle-button, .widget-toggle-buttons button"
+    ".widget-button, .widget-toggle-button, .widget-toggle-buttons button, .widget-dropdown select"
 )
 
 # Runs in the page: a summary of every code cell (prompt, whether its editor is empty, outputs).
@@ -333,15 +333,16 @@ def check_interaction(page, report: NotebookReport, cell: int, timeout: float, t
     plain = outputs.locator(f"{enabled}:not(.widget-toggle-button):not(.widget-play *)")
     others = outputs.locator(f"{enabled}:is(.widget-toggle-button, .widget-play *)")
     buttons = [plain.nth(i) for i in range(plain.count())] + [others.nth(i) for i in range(others.count())]
-    n_sliders, n_buttons = sliders.count(), len(buttons)
-    if n_sliders == 0 and n_buttons == 0:
-        report.fail(f"cell {cell}: an interactive cell without a visible slider or enabled button")
+    dropdowns = outputs.locator(".widget-dropdown select:not([disabled]):visible")
+    n_sliders, n_buttons, n_dropdowns = sliders.count(), len(buttons), dropdowns.count()
+    if n_sliders == 0 and n_buttons == 0 and n_dropdowns == 0:
+        report.fail(f"cell {cell}: an interactive cell without a visible slider, dropdown or enabled button")
         return
     target.scroll_into_view_if_needed()
     tried = []
     for kind, control in [("slider", sliders.nth(i)) for i in range(n_sliders)] + [
         ("button", b) for b in buttons
-    ]:
+    ] + [("dropdown", dropdowns.nth(i)) for i in range(n_dropdowns)]:
         if len(tried) >= tries:
             break
         before = page.evaluate(SNAPSHOT_JS, cell)
@@ -362,6 +363,12 @@ def check_interaction(page, report: NotebookReport, cell: int, timeout: float, t
                 for _ in range(4):
                     control.press("ArrowLeft", timeout=5000)
                 changed = wait_for(changed_now, wait)
+        elif kind == "dropdown":
+            n_options = control.locator("option").count()
+            current = control.evaluate("e => e.selectedIndex")
+            what = f"choosing option {(current + 1) % max(n_options, 1) + 1} of dropdown {len([t for t in tried if t.startswith('dropdown')]) + 1}"
+            control.select_option(index=(current + 1) % max(n_options, 1), timeout=5000)
+            changed = wait_for(changed_now, wait)
         else:
             label = control.inner_text().strip() or control.get_attribute("title") or "?"
             what = f"clicking button {label!r}"
@@ -436,7 +443,7 @@ def check_notebook(browser, lab: Lab, name: str, source: Path, shots: Path, time
             controls = page.locator(".jp-Notebook .jp-Cell").nth(i).locator(".jp-Cell-outputArea").locator(CONTROLS)
             if not wait_for(lambda: controls.count() > 0, 30):
                 why = "shows a widget" if i in showing else "should be interactive (it calls interact or showed a widget)"
-                report.fail(f"cell {i}: {why} but renders no slider or button")
+                report.fail(f"cell {i}: {why} but renders no slider, dropdown or button")
                 continue
             try:
                 check_interaction(page, report, i, timeout=30)

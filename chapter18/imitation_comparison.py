@@ -41,7 +41,7 @@ from chapter18.dagger import DataSetAggregation
 from chapter18.demonstrations import Demonstrations
 from chapter18.mountain_car import MountainCar, mountain_car_expert, mountain_car_features
 from chapter18.policies import SoftmaxPolicy, _softmax
-from chapter18.rollouts import Trajectories, rollout, sample_starts
+from chapter18.rollouts import TaggedProblem, Trajectories, rollout, sample_starts
 from chapter18.smile import SMILe, MixedPolicy
 
 __all__ = [
@@ -123,25 +123,6 @@ def expert_agreement(probabilities, states, labels) -> float:
     return float(P[np.arange(P.shape[0]), a].mean())
 
 
-class _Tagged:
-    """The problem with one more state column, a constant tag saying which policy a row follows."""
-
-    def __init__(self, problem) -> None:
-        self.problem = problem
-        self.state_dim = int(problem.state_dim) + 1
-        self.n_actions = int(problem.n_actions)
-
-    def is_terminal(self, states):
-        return self.problem.is_terminal(states[:, :-1])
-
-    def reward(self, states, actions):
-        return self.problem.reward(states[:, :-1], actions)
-
-    def step(self, states, actions):
-        return np.column_stack([self.problem.step(states[:, :-1], actions), states[:, -1]])
-
-    def transition(self, states, actions, rng):
-        return np.column_stack([self.problem.transition(states[:, :-1], actions, rng), states[:, -1]])
 
 
 def evaluate_mixtures(
@@ -196,7 +177,7 @@ def evaluate_mixtures(
     starts = sample_starts(b, rng, m, int(problem.state_dim))
     K = len(mixtures)
     tagged = np.column_stack([np.tile(starts, (K, 1)), np.repeat(np.arange(K), m)])
-    tau = rollout(_Tagged(problem), act, tagged, K * m, d, rng)
+    tau = rollout(TaggedProblem(problem), act, tagged, K * m, d, rng)
     steps, reached = tau.steps.reshape(K, m), tau.reached_goal.reshape(K, m)
     return [Evaluation(steps[i].copy(), reached[i].copy(), d) for i in range(K)]
 

@@ -58,7 +58,7 @@ from chapter18._validation import (
 from chapter18.mdp import DiscreteMDP, DiscreteTrajectories
 from chapter18.mountain_car import MountainCar, mountain_car_expert
 from chapter18.policies import StateBinning
-from chapter18.rollouts import Trajectories, rollout, sample_starts
+from chapter18.rollouts import TaggedProblem, Trajectories, rollout, sample_starts
 
 __all__ = [
     "DiscretizationReport",
@@ -339,25 +339,6 @@ def grid_act(grid: MountainCarGrid, table) -> Callable[[np.ndarray, np.random.Ge
     return act
 
 
-class _Tagged:
-    """The problem with one more state column: a constant tag naming the policy a row follows."""
-
-    def __init__(self, problem) -> None:
-        self.problem = problem
-        self.state_dim = int(problem.state_dim) + 1
-        self.n_actions = int(problem.n_actions)
-
-    def is_terminal(self, states):
-        return self.problem.is_terminal(states[:, :-1])
-
-    def reward(self, states, actions):
-        return self.problem.reward(states[:, :-1], actions)
-
-    def step(self, states, actions):
-        return np.column_stack([self.problem.step(states[:, :-1], actions), states[:, -1]])
-
-    def transition(self, states, actions, rng):
-        return np.column_stack([self.problem.transition(states[:, :-1], actions, rng), states[:, -1]])
 
 
 def rollout_assigned(problem, acts: Sequence[Callable], assignment, starts, d: int,
@@ -389,7 +370,7 @@ def rollout_assigned(problem, acts: Sequence[Callable], assignment, starts, d: i
         return out
 
     tagged = np.column_stack([s0, idx.astype(float)])
-    tau = rollout(_Tagged(problem), act, tagged, s0.shape[0], d, rng, noisy=noisy)
+    tau = rollout(TaggedProblem(problem), act, tagged, s0.shape[0], d, rng, noisy=noisy)
     return Trajectories(tau.states[:, :, :-1], tau.actions, tau.active, tau.rewards)
 
 

@@ -23,7 +23,7 @@ from chapter18._validation import (
     check_states,
 )
 
-__all__ = ["Trajectories", "rollout", "sample_starts"]
+__all__ = ["TaggedProblem", "Trajectories", "rollout", "sample_starts"]
 
 Act = Callable[[np.ndarray, np.random.Generator], np.ndarray]
 
@@ -203,3 +203,34 @@ def _kernels(problem, noisy: bool):
         return problem._terminal, advance, (lambda s, a: problem._reward(s))
     advance = problem.transition if noisy else (lambda s, a, rng: problem.step(s, a))
     return problem.is_terminal, advance, problem.reward
+
+
+class TaggedProblem:
+    """``problem`` with one more state column: a constant tag (e.g. which policy a row follows).
+
+    Rolling several policies out as one batch needs each row to remember whose it is; the tag
+    rides along as the last state column, untouched by the dynamics. Used by
+    ``imitation_comparison.evaluate_mixtures`` and ``mountain_car_mdp.rollout_assigned``.
+    Book: the rollouts of Algorithms 18.2 to 18.5, batched over several policies at once.
+    """
+
+    def __init__(self, problem) -> None:
+        self.problem = problem
+        self.state_dim = int(problem.state_dim) + 1
+        self.n_actions = int(problem.n_actions)
+
+    def is_terminal(self, states):
+        """The inner problem's terminal test, on the untagged columns. Book: as the problem's."""
+        return self.problem.is_terminal(states[:, :-1])
+
+    def reward(self, states, actions):
+        """The inner problem's reward. Book: as the problem's."""
+        return self.problem.reward(states[:, :-1], actions)
+
+    def step(self, states, actions):
+        """The inner deterministic step; the tag column is carried over. Book: as the problem's."""
+        return np.column_stack([self.problem.step(states[:, :-1], actions), states[:, -1]])
+
+    def transition(self, states, actions, rng):
+        """The inner noisy transition; the tag column is carried over. Book: as the problem's."""
+        return np.column_stack([self.problem.transition(states[:, :-1], actions, rng), states[:, -1]])

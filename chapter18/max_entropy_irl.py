@@ -36,6 +36,7 @@ from chapter18.mdp import (
     DiscreteMDP,
     DiscreteTrajectories,
     _check_gamma,
+    _check_problem_and_start,
     _check_transition,
     _forward,
 )
@@ -149,12 +150,7 @@ class MaximumEntropyIRL:
     rescale_visitation: bool = True  # restore b's mass in Eq. 18.17 (False: the book's code)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.problem, DiscreteMDP):
-            raise TypeError("problem must be a DiscreteMDP")
-        if self.b is not None:
-            b = self.problem._initial(self.b).copy()
-            b.setflags(write=False)
-            object.__setattr__(self, "b", b)
+        object.__setattr__(self, "b", _check_problem_and_start(self.problem, self.b))
         check_positive_int("d", self.d)
         check_callable("pi", self.pi)
         check_callable("P_pi", self.P_pi)

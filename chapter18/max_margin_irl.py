@@ -26,7 +26,13 @@ from chapter18._validation import (
     check_positive_int,
     check_rng,
 )
-from chapter18.mdp import DiscreteMDP, DiscreteTrajectories, _check_gamma, feature_table
+from chapter18.mdp import (
+    DiscreteMDP,
+    DiscreteTrajectories,
+    _check_gamma,
+    _check_problem_and_start,
+    feature_table,
+)
 
 __all__ = [
     "InverseReinforcementLearning",
@@ -314,12 +320,7 @@ class InverseReinforcementLearning:
     nonnegative: bool = True  # phi >= 0 as in the book's code
 
     def __post_init__(self) -> None:
-        if not isinstance(self.problem, DiscreteMDP):
-            raise TypeError("problem must be a DiscreteMDP")
-        if self.b is not None:
-            b = self.problem._initial(self.b).copy()  # checked: a distribution over the states
-            b.setflags(write=False)
-            object.__setattr__(self, "b", b)
+        object.__setattr__(self, "b", _check_problem_and_start(self.problem, self.b))
         check_positive_int("d", self.d)
         check_positive_int("m", self.m)
         check_callable("policy", self.policy)

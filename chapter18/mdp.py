@@ -889,3 +889,15 @@ class DynamicProgrammingRL:
         if self.soft:
             return self.problem.soft_value_iteration(R, tol=self.tol)[2]
         return greedy_policy(self.problem.value_iteration(R, tol=self.tol)[1])
+
+
+def _check_problem_and_start(problem, b) -> np.ndarray | None:
+    """The IRL structs' problem (a DiscreteMDP) and start b: None (the problem's own) or a checked,
+    read-only copy of a distribution over its states."""
+    if not isinstance(problem, DiscreteMDP):
+        raise TypeError("problem must be a DiscreteMDP")
+    if b is None:
+        return None
+    b = problem._initial(b).copy()
+    b.setflags(write=False)
+    return b

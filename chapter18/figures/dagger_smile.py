@@ -94,6 +94,15 @@ def _check_example(example, kind) -> None:
         raise TypeError(f"example must be a {kind.__name__} (from {maker}), got {type(example).__name__}")
 
 
+def _iteration(example, kind, k):
+    """The history entry of iteration k (1-based) of a checked example."""
+    _check_example(example, kind)
+    K = example.k_max
+    if not (isinstance(k, (int, np.integer)) and 1 <= k <= K):
+        raise ValueError(f"k must be an iteration in 1..{K}, got {k!r}")
+    return example.result.history[k - 1]
+
+
 def _reach(tau: Trajectories) -> str:
     return f"{int(tau.reached_goal.sum())}/{tau.m} reach the goal"
 
@@ -167,11 +176,7 @@ def dagger_iteration_figure(example: DAggerExample, k: int, width: float = 13.0,
 
     Book: one row of Example 18.3, with the aggregated data set drawn as well (for the explorer).
     """
-    _check_example(example, DAggerExample)
-    K = example.k_max
-    if not (isinstance(k, (int, np.integer)) and 1 <= k <= K):
-        raise ValueError(f"k must be an iteration in 1..{K}, got {k!r}")
-    it = example.result.history[k - 1]
+    it = _iteration(example, DAggerExample, k)
     fig, axes = new_figure(width, height, 1, 3)
     a0, a1, a2 = axes[0]
     phase_axes(a0)
@@ -286,11 +291,7 @@ def smile_iteration_figure(example: SMILeExample, k: int, width: float = 13.0, h
 
     Book: one row of Example 18.4, with the mixture's composition drawn beside it.
     """
-    _check_example(example, SMILeExample)
-    K = example.k_max
-    if not (isinstance(k, (int, np.integer)) and 1 <= k <= K):
-        raise ValueError(f"k must be an iteration in 1..{K}, got {k!r}")
-    it = example.result.history[k - 1]
+    it = _iteration(example, SMILeExample, k)
     fig, axes = new_figure(width, height, 1, 3)
     a0, a1, a2 = axes[0]
     draw_rollouts(a0, it.rollouts)

@@ -90,9 +90,10 @@ grade: $(STAMP)
 	@test -f build/assignments/autograder/$(basename $(notdir $(NB))).zip || $(PY) tests/tools/assignments.py build
 	$(PY) tests/tools/assignments.py grade $(NB)
 
-## assignments-test: sources score full marks, student editions 0, a wrong answer fails with its message
+## assignments-test: sources score full marks, student editions 0, a wrong answer fails with its
+## message; every notebook's papermill variant (one setting changed) changes what it prints
 assignments-test: $(STAMP)
-	$(PY) -m pytest -q -m classroom tests/classroom
+	$(PY) -m pytest -q -n 2 --dist loadfile -m classroom tests/classroom
 
 clean:
 	rm -rf $(VENV) build

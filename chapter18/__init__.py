@@ -52,10 +52,7 @@ from chapter18.problems.mountain_car_grid import (
     grid_act, MountainCarGrid, rollout_assigned,
     rollout_mixture,
 )
-from chapter18.problems.elevator import (
-    elevator_features, elevator_max_entropy, elevator_policies, max_entropy_distribution,
-    most_entropic,
-)
+from chapter18.problems.elevator import elevator_features, elevator_policies
 from chapter18.problems.gymnasium_adapter import (
     cartpole_expert, CARTPOLE_FEATURE_NAMES, cartpole_features, check_against_gymnasium,
     gymnasium_episodes, GymnasiumAgent, GymnasiumProblem,
@@ -65,9 +62,7 @@ from chapter18.policies.tabular import DiscreteConditionalPolicy
 from chapter18.policies.mlp import MLPPolicy
 from chapter18.policies.bayesian_network import DiscreteBayesianNetwork
 from chapter18.policies.mixture import MixedPolicy, mixing_probabilities
-from chapter18.algorithms.behavioral_cloning import (
-    BehavioralCloning, CostSensitiveClassification, mountain_car_cost,
-)
+from chapter18.algorithms.behavioral_cloning import BehavioralCloning, CostSensitiveClassification
 from chapter18.algorithms.classifier_cloning import ClassifierCloning
 from chapter18.algorithms.dagger import DataSetAggregation, GeometricMixing
 from chapter18.algorithms.smile import SMILe
@@ -104,12 +99,11 @@ __all__ = [
     "TrajectoryWindows", "TrustRegionUpdate", "action_switch_rate", "as_rng", "book_style",
     "calc_policy_mixture", "calc_weighting", "cartpole_expert", "cartpole_features",
     "check_against_gymnasium", "conjugate_gradient", "demonstration_arrays",
-    "elevator_features", "elevator_max_entropy", "elevator_policies",
+    "elevator_features", "elevator_policies",
     "empirical_feature_expectations", "enumerate_trajectories", "feature_table",
     "greedy_policy", "grid_act", "gymnasium_episodes", "hex_margin_features",
-    "load_demonstrations", "log_softmax", "max_entropy_distribution", "mixing_probabilities",
-    "most_entropic", "mountain_car_cost", "mountain_car_expert", "mountain_car_features",
-    "occupancy_measures", "rollout", "rollout_assigned", "rollout_mixture",
+    "load_demonstrations", "log_softmax", "mixing_probabilities", "mountain_car_expert",
+    "mountain_car_features", "occupancy_measures", "rollout", "rollout_assigned", "rollout_mixture",
     "sample_categorical", "save_demonstrations", "save_figure", "soft_value_iteration",
     "softmax", "surrogate_reward",
 ]

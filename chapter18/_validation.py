@@ -15,21 +15,10 @@ import numpy as np
 
 from chapter18.sampling import as_rng
 
-__all__ = [
-    "check_actions",
-    "check_array",
-    "check_callable",
-    "check_distribution",
-    "check_finite_float",
-    "check_in_open_interval",
-    "check_nonnegative_float",
-    "check_nonnegative_int",
-    "check_positive_float",
-    "check_positive_int",
-    "check_probability",
-    "check_rng",
-    "check_states",
-]
+__all__ = ["check_actions", "check_array", "check_callable", "check_distribution",
+           "check_finite_float", "check_in_open_interval", "check_nonnegative_float",
+           "check_nonnegative_int", "check_positive_float", "check_positive_int",
+           "check_probability", "check_rng", "check_states"]
 
 
 def _is_bool(value: Any) -> bool:
@@ -114,21 +103,11 @@ def check_rng(name: str, value: Any) -> np.random.Generator:
     return as_rng(value, name)
 
 
-def check_array(
-    name: str,
-    value: Any,
-    *,
-    ndim: int | None = None,
-    shape: tuple[int | None, ...] | None = None,
-    finite: bool = True,
-    nonempty: bool = False,
-    dtype: type = float,
-) -> np.ndarray:
+def check_array(name: str, value: Any, *, ndim: int | None = None,
+                shape: tuple[int | None, ...] | None = None, finite: bool = True,
+                nonempty: bool = False, dtype: type = float) -> np.ndarray:
     """Return ``value`` as a float (or given dtype) array after checking shape and finiteness.
-
-    ``shape`` may hold ``None`` for a free axis. The input is never modified; a copy is made only
-    where a conversion is needed.
-    """
+    ``shape`` may hold ``None`` for a free axis. The input is never modified (copied to convert)."""
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name} must be an array of numbers, got {type(value).__name__}")
     if type(value) is np.ndarray and value.dtype == dtype:
@@ -141,9 +120,8 @@ def check_array(
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
     if shape is not None:
-        if arr.ndim != len(shape) or any(
-            want is not None and got != want for got, want in zip(arr.shape, shape)
-        ):
+        if arr.ndim != len(shape) or any(want is not None and got != want
+                                         for got, want in zip(arr.shape, shape, strict=True)):
             want_txt = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
             raise ValueError(f"{name} must have shape {want_txt}, got {arr.shape}")
     if nonempty and arr.size == 0:
@@ -157,9 +135,8 @@ def check_states(name: str, value: Any, state_dim: int, *, nonempty: bool = Fals
     """Return a float array of shape (n, state_dim); a single state (state_dim,) is refused."""
     arr = check_array(name, value, nonempty=nonempty)
     if arr.ndim != 2 or arr.shape[1] != state_dim:
-        raise ValueError(
-            f"{name} must be an array of states with shape (n, {state_dim}), got shape {arr.shape}"
-        )
+        raise ValueError(f"{name} must be an array of states with shape (n, {state_dim}), got "
+                         f"shape {arr.shape}")
     return arr
 
 
@@ -169,14 +146,10 @@ def check_actions(name: str, value: Any, n_actions: int, n: int | None = None) -
         raise TypeError(f"{name} must be an array of integer action indices")
     arr = np.asarray(value)
     kind = arr.dtype.kind  # 'i'/'u' integers, 'f' floats, 'b' bools (refused)
-    if not (
-        kind in "iu"
-        or (kind == "f" and np.isfinite(arr).all() and (arr == np.round(arr)).all())
-    ):
-        raise TypeError(
-            f"{name} must hold integer action indices in {{0, ..., {n_actions - 1}}}, "
-            f"got dtype {arr.dtype}"
-        )
+    if not (kind in "iu"
+            or (kind == "f" and np.isfinite(arr).all() and (arr == np.round(arr)).all())):
+        raise TypeError(f"{name} must hold integer action indices in {{0, ..., {n_actions - 1}}}, "
+                        f"got dtype {arr.dtype}")
     if arr.ndim != 1:
         raise ValueError(f"{name} must have shape (n,), got shape {arr.shape}")
     if n is not None and arr.shape[0] != n:
@@ -184,13 +157,13 @@ def check_actions(name: str, value: Any, n_actions: int, n: int | None = None) -
     arr = arr.astype(np.int64, copy=False)
     if arr.size and (arr.min() < 0 or arr.max() >= n_actions):  # one pass each, no temporaries
         bad = arr[(arr < 0) | (arr >= n_actions)][0]
-        raise ValueError(
-            f"{name} must hold action indices in {{0, ..., {n_actions - 1}}}, found {bad}"
-        )
+        raise ValueError(f"{name} must hold action indices in {{0, ..., {n_actions - 1}}}, "
+                         f"found {bad}")
     return arr
 
 
-def check_distribution(name: str, value: Any, size: int | None = None, atol: float = 1e-8) -> np.ndarray:
+def check_distribution(name: str, value: Any, size: int | None = None,
+                       atol: float = 1e-8) -> np.ndarray:
     """Return a probability vector: non-negative entries summing to 1 (within ``atol``)."""
     arr = check_array(name, value, ndim=1, nonempty=True)
     if size is not None and arr.shape[0] != size:

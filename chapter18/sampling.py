@@ -27,12 +27,11 @@ def as_rng(rng, name: str = "rng") -> np.random.Generator:
         return rng
     if isinstance(rng, numbers.Integral) and not isinstance(rng, bool):
         if rng < 0:
-            raise ValueError(f"{name} must be a non-negative int seed or a numpy.random.Generator, got {rng}")
+            raise ValueError(f"{name} must be a non-negative int seed or a "
+                             f"numpy.random.Generator, got {rng}")
         return np.random.default_rng(int(rng))
-    raise TypeError(
-        f"{name} must be an int seed or a numpy.random.Generator (e.g. numpy.random.default_rng(0)), "
-        f"got {type(rng).__name__}"
-    )
+    raise TypeError(f"{name} must be an int seed or a numpy.random.Generator (e.g. "
+                    f"numpy.random.default_rng(0)), got {type(rng).__name__}")
 
 
 def sample_from_cdf(cdf: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -50,9 +49,7 @@ def sample_rows(P: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 def sample_categorical(probs, rng) -> np.ndarray:
     """One index per row of ``probs`` (n, k) whose rows are distributions, checked.
-
-    Book: ``rand(Categorical(p))`` in Algorithms 18.2 and 18.3, vectorized over the rows.
-    """
+    Book: ``rand(Categorical(p))`` in Algorithms 18.2 and 18.3, vectorized over the rows."""
     try:
         p = np.asarray(probs, dtype=float)
     except (TypeError, ValueError):
@@ -62,6 +59,7 @@ def sample_categorical(probs, rng) -> np.ndarray:
     if not np.isfinite(p).all():
         raise ValueError("probs must contain only finite numbers (found NaN or inf)")
     rng = as_rng(rng)
-    if p.shape[1] == 0 or p.min(initial=0.0) < 0 or np.abs(p.sum(axis=1) - 1.0).max(initial=0.0) > 1e-8:
+    off = np.abs(p.sum(axis=1) - 1.0).max(initial=0.0)
+    if p.shape[1] == 0 or p.min(initial=0.0) < 0 or off > 1e-8:
         raise ValueError("probs must have non-negative rows that sum to 1")
     return sample_rows(p, rng)

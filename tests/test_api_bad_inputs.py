@@ -23,8 +23,7 @@ import pytest
 
 import chapter18
 from chapter18 import (
-    as_rng,
-    save_figure,
+    GAIL,
     BehavioralCloning,
     CostSensitiveClassification,
     DataSetAggregation,
@@ -37,7 +36,6 @@ from chapter18 import (
     DrivingWidget,
     DynamicProgrammingRL,
     ForkedTrail,
-    GAIL,
     GeometricMixing,
     GridWorld,
     GymnasiumAgent,
@@ -59,6 +57,7 @@ from chapter18 import (
     TrajectoryWindows,
     TrustRegionUpdate,
     action_switch_rate,
+    as_rng,
     calc_policy_mixture,
     calc_weighting,
     cartpole_expert,
@@ -67,7 +66,6 @@ from chapter18 import (
     conjugate_gradient,
     demonstration_arrays,
     elevator_features,
-    elevator_max_entropy,
     empirical_feature_expectations,
     enumerate_trajectories,
     feature_table,
@@ -77,9 +75,7 @@ from chapter18 import (
     hex_margin_features,
     load_demonstrations,
     log_softmax,
-    max_entropy_distribution,
     mixing_probabilities,
-    most_entropic,
     mountain_car_expert,
     mountain_car_features,
     occupancy_measures,
@@ -88,6 +84,7 @@ from chapter18 import (
     rollout_mixture,
     sample_categorical,
     save_demonstrations,
+    save_figure,
     soft_value_iteration,
     softmax,
     surrogate_reward,
@@ -140,7 +137,9 @@ class _Fixtures:
 
     @cached_property
     def csc(self):
-        return CostSensitiveClassification(0.1, 2, self.policy, chapter18.mountain_car_cost())
+        return CostSensitiveClassification(
+            0.1, 2, self.policy, np.array([[0, 1, 2], [1, 0, 1], [2, 1, 0]])
+        )
 
     @cached_property
     def binning(self):
@@ -161,8 +160,16 @@ class _Fixtures:
 
     # -- DAgger, SMILe, the comparison task
     def dagger_with(self, **kw):
-        args = dict(problem=self.car, bc=self.bc, k_max=2, m=2, d=5, b=self.car.valley_start,
-                    expert=mountain_car_expert, policy=self.policy)
+        args = dict(
+            problem=self.car,
+            bc=self.bc,
+            k_max=2,
+            m=2,
+            d=5,
+            b=self.car.valley_start,
+            expert=mountain_car_expert,
+            policy=self.policy,
+        )
         args.update(kw)
         return DataSetAggregation(**args)
 
@@ -171,8 +178,17 @@ class _Fixtures:
         return self.dagger_with()
 
     def smile_with(self, **kw):
-        args = dict(problem=self.car, bc=self.bc, k_max=2, m=2, d=5, b=self.car.valley_start,
-                    beta=0.3, expert=mountain_car_expert, policy=self.policy)
+        args = dict(
+            problem=self.car,
+            bc=self.bc,
+            k_max=2,
+            m=2,
+            d=5,
+            b=self.car.valley_start,
+            beta=0.3,
+            expert=mountain_car_expert,
+            policy=self.policy,
+        )
         args.update(kw)
         return SMILe(**args)
 
@@ -244,10 +260,18 @@ class _Fixtures:
 
     def irl_with(self, **kw):
         trail = self.trail
-        args = dict(problem=trail, b=None, d=trail.trail_length, m=2,
-                    policy=TabularPolicy(trail.n_states, 2), beta=trail.beta,
-                    mu_E=np.array([1.0, 1.0]), RL=DynamicProgrammingRL(trail, trail.beta),
-                    epsilon=1e-6, exact=True)
+        args = dict(
+            problem=trail,
+            b=None,
+            d=trail.trail_length,
+            m=2,
+            policy=TabularPolicy(trail.n_states, 2),
+            beta=trail.beta,
+            mu_E=np.array([1.0, 1.0]),
+            RL=DynamicProgrammingRL(trail, trail.beta),
+            epsilon=1e-6,
+            exact=True,
+        )
         args.update(kw)
         return InverseReinforcementLearning(**args)
 
@@ -268,9 +292,17 @@ class _Fixtures:
         F = world.tile_features()
         tab = TabularPolicy(world.n_states, world.n_actions)
         beta = lambda s, a: F[np.asarray(s)]  # noqa: E731
-        args = dict(problem=world, b=None, d=4, pi=tab, P_pi=tab.probability,
-                    grad_R=lambda phi, s, a: F[np.asarray(s)],
-                    RL=DynamicProgrammingRL(world, beta, soft=True), alpha=0.1, k_max=1)
+        args = dict(
+            problem=world,
+            b=None,
+            d=4,
+            pi=tab,
+            P_pi=tab.probability,
+            grad_R=lambda phi, s, a: F[np.asarray(s)],
+            RL=DynamicProgrammingRL(world, beta, soft=True),
+            alpha=0.1,
+            k_max=1,
+        )
         args.update(kw)
         return MaximumEntropyIRL(**args)
 
@@ -293,7 +325,9 @@ class _Fixtures:
     # -- GAIL and the trust region
     @cached_property
     def gail_and_D(self):
-        D = rollout(self.car, lambda s, r: mountain_car_expert(s), self.car.valley_start, 2, 8, _rng())
+        D = rollout(
+            self.car, lambda s, r: mountain_car_expert(s), self.car.valley_start, 2, 8, _rng()
+        )
         return GAIL(self.car, self.car.valley_start, 8, 2, self.policy, k_max=1, k_phi=1), D
 
     @cached_property
@@ -444,7 +478,10 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("n_bins", lambda: StateBinning((0.0, 0.0), (1.0, 1.0), (0, 2))),
         ("low", lambda: StateBinning((NAN, 0.0), (1.0, 1.0), 2)),
     ],
-    "StateBinning.edges": [("dim", lambda: fx.binning.edges(5)), ("dim", lambda: fx.binning.edges(-1))],
+    "StateBinning.edges": [
+        ("dim", lambda: fx.binning.edges(5)),
+        ("dim", lambda: fx.binning.edges(-1)),
+    ],
     "StateBinning.multi_index": [("states", lambda: fx.binning.multi_index(np.zeros((2, 3))))],
     "StateBinning.index": [("states", lambda: fx.binning.index([[NAN, 0.0]]))],
     "DiscreteConditionalPolicy": [
@@ -457,13 +494,18 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("n_actions", lambda: DiscreteConditionalPolicy.fit(fx.binning, fx.states, fx.actions, 0)),
     ],
     "DiscreteConditionalPolicy.covered": [("states", lambda: fx.dcp.covered(np.zeros((2, 3))))],
-    "DiscreteConditionalPolicy.probabilities": [("states", lambda: fx.dcp.probabilities([[NAN, 0.0]]))],
+    "DiscreteConditionalPolicy.probabilities": [
+        ("states", lambda: fx.dcp.probabilities([[NAN, 0.0]]))
+    ],
     "DiscreteConditionalPolicy.sample": [("rng", lambda: fx.dcp.sample(fx.states, None))],
     "sample_categorical": [
         ("probs", lambda: sample_categorical([[0.5, 0.6]], _rng())),
         ("rng", lambda: sample_categorical([[0.5, 0.5]], 1.5)),
     ],
-    "softmax": [("logits", lambda: softmax(np.array([[NAN, 0.0]]))), ("logits", lambda: softmax("ab"))],
+    "softmax": [
+        ("logits", lambda: softmax(np.array([[NAN, 0.0]]))),
+        ("logits", lambda: softmax("ab")),
+    ],
     "log_softmax": [
         ("logits", lambda: log_softmax(np.array([[np.inf, 0.0]]))),
         ("logits", lambda: log_softmax(np.zeros((2, 0)))),
@@ -476,22 +518,49 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("episode", lambda: Demonstrations(fx.states, fx.actions, 3, np.full(6, 0.5))),
         ("episode", lambda: Demonstrations(fx.states, fx.actions, 3, np.full(6, -1))),
     ],
-    "Demonstrations.append": [("states", lambda: fx.D.append(np.zeros((2, 3)), [0, 0])),
-                              ("episode", lambda: fx.D.append(np.zeros((2, 2)), [0, 0], [0]))],
-    "Demonstrations.subset": [("index", lambda: fx.D.subset([100])), ("index", lambda: fx.D.subset("a"))],
+    "Demonstrations.append": [
+        ("states", lambda: fx.D.append(np.zeros((2, 3)), [0, 0])),
+        ("episode", lambda: fx.D.append(np.zeros((2, 2)), [0, 0], [0])),
+    ],
+    "Demonstrations.subset": [
+        ("index", lambda: fx.D.subset([100])),
+        ("index", lambda: fx.D.subset("a")),
+    ],
     "demonstration_arrays": [
         ("D", lambda: demonstration_arrays([1, 2])),
         ("D", lambda: demonstration_arrays((np.zeros((0, 2)), np.zeros(0, dtype=int)))),
     ],
     "Trajectories": [
-        ("states", lambda: Trajectories(np.full((1, 3, 2), NAN), np.zeros((1, 2), int),
-                                        np.ones((1, 2), bool), np.zeros((1, 2)))),
-        ("actions", lambda: Trajectories(np.zeros((1, 3, 2)), np.zeros((1, 3), int),
-                                         np.ones((1, 2), bool), np.zeros((1, 2)))),
-        ("rewards", lambda: Trajectories(np.zeros((1, 3, 2)), np.zeros((1, 2), int),
-                                         np.ones((1, 2), bool), np.full((1, 2), NAN))),
-        ("active", lambda: Trajectories(np.zeros((1, 3, 2)), np.zeros((1, 2), int),
-                                        np.ones((1, 2)), np.zeros((1, 2)))),
+        (
+            "states",
+            lambda: Trajectories(
+                np.full((1, 3, 2), NAN),
+                np.zeros((1, 2), int),
+                np.ones((1, 2), bool),
+                np.zeros((1, 2)),
+            ),
+        ),
+        (
+            "actions",
+            lambda: Trajectories(
+                np.zeros((1, 3, 2)), np.zeros((1, 3), int), np.ones((1, 2), bool), np.zeros((1, 2))
+            ),
+        ),
+        (
+            "rewards",
+            lambda: Trajectories(
+                np.zeros((1, 3, 2)),
+                np.zeros((1, 2), int),
+                np.ones((1, 2), bool),
+                np.full((1, 2), NAN),
+            ),
+        ),
+        (
+            "active",
+            lambda: Trajectories(
+                np.zeros((1, 3, 2)), np.zeros((1, 2), int), np.ones((1, 2)), np.zeros((1, 2))
+            ),
+        ),
     ],
     "Trajectories.demonstrations": [("n_actions", lambda: fx.traj.demonstrations(0))],
     "rollout": [
@@ -507,7 +576,9 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("k_max", lambda: BehavioralCloning(0.1, 0, fx.policy.grad_log_pi)),
         ("grad_log_pi", lambda: BehavioralCloning(0.1, 2, None)),
     ],
-    "BehavioralCloning.iterates": [("theta", lambda: next(fx.bc.iterates(fx.D, np.full((3, 7), NAN))))],
+    "BehavioralCloning.iterates": [
+        ("theta", lambda: next(fx.bc.iterates(fx.D, np.full((3, 7), NAN))))
+    ],
     "BehavioralCloning.optimize": [
         ("D", lambda: fx.bc.optimize("abc", fx.theta)),
         ("theta", lambda: fx.bc.optimize(fx.D, np.full((3, 7), NAN))),
@@ -591,7 +662,9 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("expert", lambda: MixedPolicy(fx.policy, (fx.theta,), [1.0], 0.5, None)),
         ("thetas", lambda: MixedPolicy(fx.policy, fx.theta, [1.0])),
     ],
-    "MixedPolicy.smile": [("beta", lambda: MixedPolicy.smile(fx.policy, [fx.theta], 0.0, mountain_car_expert))],
+    "MixedPolicy.smile": [
+        ("beta", lambda: MixedPolicy.smile(fx.policy, [fx.theta], 0.0, mountain_car_expert))
+    ],
     "MixedPolicy.learned": [
         ("Ps", lambda: MixedPolicy.learned(fx.policy, [0.3, 0.3], [fx.theta, fx.theta])),
     ],
@@ -661,7 +734,9 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("b", lambda: fx.mdp.state_visitations(fx.pi, 2, b=[1.0, 0.5, 0.0])),
     ],
     "DiscreteMDP.occupancy_measures": [("pi", lambda: fx.mdp.occupancy_measures(fx.pi))],
-    "DiscreteMDP.discounted_visitation": [("depth", lambda: fx.mdp.discounted_visitation(fx.pi, depth=0))],
+    "DiscreteMDP.discounted_visitation": [
+        ("depth", lambda: fx.mdp.discounted_visitation(fx.pi, depth=0))
+    ],
     "DiscreteMDP.feature_expectations": [
         ("F", lambda: fx.mdp.feature_expectations(fx.pi, np.zeros((3, 2)))),
         ("depth", lambda: fx.mdp.feature_expectations(fx.pi_timed, np.zeros((3, 2, 1)), depth=0)),
@@ -689,13 +764,34 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("gamma", lambda: occupancy_measures(fx.T, fx.pi_timed, np.full(3, 1 / 3), NAN)),
     ],
     "DiscreteTrajectories": [
-        ("states", lambda: DiscreteTrajectories(np.zeros((2, 3), int), np.zeros((2, 3), int), np.zeros((2, 3)))),
-        ("rewards", lambda: DiscreteTrajectories(np.zeros((2, 4), int), np.zeros((2, 3), int),
-                                                 np.full((2, 3), NAN))),
-        ("states", lambda: DiscreteTrajectories(np.full((2, 4), 0.5), np.zeros((2, 3), int), np.zeros((2, 3)))),
-        ("actions", lambda: DiscreteTrajectories(np.zeros((2, 4), int), np.full((2, 3), -1), np.zeros((2, 3)))),
+        (
+            "states",
+            lambda: DiscreteTrajectories(
+                np.zeros((2, 3), int), np.zeros((2, 3), int), np.zeros((2, 3))
+            ),
+        ),
+        (
+            "rewards",
+            lambda: DiscreteTrajectories(
+                np.zeros((2, 4), int), np.zeros((2, 3), int), np.full((2, 3), NAN)
+            ),
+        ),
+        (
+            "states",
+            lambda: DiscreteTrajectories(
+                np.full((2, 4), 0.5), np.zeros((2, 3), int), np.zeros((2, 3))
+            ),
+        ),
+        (
+            "actions",
+            lambda: DiscreteTrajectories(
+                np.zeros((2, 4), int), np.full((2, 3), -1), np.zeros((2, 3))
+            ),
+        ),
     ],
-    "DiscreteTrajectories.discounted_returns": [("gamma", lambda: fx.dtraj.discounted_returns(2.0))],
+    "DiscreteTrajectories.discounted_returns": [
+        ("gamma", lambda: fx.dtraj.discounted_returns(2.0))
+    ],
     "DynamicProgrammingRL": [
         ("problem", lambda: DynamicProgrammingRL("mdp", fx.mdp_beta)),
         ("beta", lambda: DynamicProgrammingRL(fx.mdp, None)),
@@ -703,7 +799,10 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("horizon", lambda: DynamicProgrammingRL(fx.mdp, fx.mdp_beta, horizon=0)),
     ],
     "DynamicProgrammingRL.reward": [("phi", lambda: fx.dprl.reward(np.zeros(99)))],
-    "TabularPolicy": [("n_states", lambda: TabularPolicy(0, 2)), ("n_actions", lambda: TabularPolicy(2, 1.5))],
+    "TabularPolicy": [
+        ("n_states", lambda: TabularPolicy(0, 2)),
+        ("n_actions", lambda: TabularPolicy(2, 1.5)),
+    ],
     "TabularPolicy.table": [("theta", lambda: fx.tabular.table(np.ones((3, 2))))],
     "TabularPolicy.probability": [
         ("actions", lambda: fx.tabular.probability(fx.pi, [9], [0])),
@@ -744,7 +843,10 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
     ],
     "ForkedTrail.beta": [("states", lambda: fx.trail.beta([999], [0]))],
     "ForkedTrail.fork_policy": [("choices", lambda: fx.trail.fork_policy([2, 2]))],
-    "LaneChange": [("n_lanes", lambda: LaneChange(n_lanes=4)), ("phi_true", lambda: LaneChange(phi_true=[NAN, 0]))],
+    "LaneChange": [
+        ("n_lanes", lambda: LaneChange(n_lanes=4)),
+        ("phi_true", lambda: LaneChange(phi_true=[NAN, 0])),
+    ],
     "LaneChange.beta": [
         ("states", lambda: fx.lane.beta([9], [0])),
         ("actions", lambda: fx.lane.beta([0], [7])),
@@ -766,7 +868,9 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("rng", lambda: fx.irl_rollouts.feature_expectations(fx.trail_theta, rng=None)),
         ("theta", lambda: fx.irl.feature_expectations(2 * fx.trail_theta)),
     ],
-    "InverseReinforcementLearning.calc_weighting": [("mus", lambda: fx.irl.calc_weighting([[NAN, 0.0]]))],
+    "InverseReinforcementLearning.calc_weighting": [
+        ("mus", lambda: fx.irl.calc_weighting([[NAN, 0.0]]))
+    ],
     "InverseReinforcementLearning.calc_policy_mixture": [
         ("mus", lambda: fx.irl.calc_policy_mixture(np.zeros((2, 3)))),
     ],
@@ -800,7 +904,9 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("finite_horizon", lambda: fx.maxent_with(finite_horizon=True, rescale_visitation=False)),
     ],
     "MaximumEntropyIRL.trajectories": [("D", lambda: fx.maxent.trajectories("D"))],
-    "MaximumEntropyIRL.policy_table": [("theta", lambda: fx.maxent.policy_table(np.full((8, 6), NAN)))],
+    "MaximumEntropyIRL.policy_table": [
+        ("theta", lambda: fx.maxent.policy_table(np.full((8, 6), NAN)))
+    ],
     "MaximumEntropyIRL.reward_gradients": [
         ("phi", lambda: fx.maxent.reward_gradients([0.0, 1.0])),
         ("phi", lambda: fx.maxent.reward_gradients(np.full(7, NAN))),
@@ -819,15 +925,29 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
     ],
     "MaximumEntropyIRL.expert_visitation": [("D", lambda: fx.maxent.expert_visitation([]))],
     "MaximumEntropyIRL.causal_log_likelihood": [
-        ("D", lambda: fx.maxent.causal_log_likelihood((np.zeros((1, 2), int), np.full((1, 2), 9)), fx.hex_theta)),
+        (
+            "D",
+            lambda: fx.maxent.causal_log_likelihood(
+                (np.zeros((1, 2), int), np.full((1, 2), 9)), fx.hex_theta
+            ),
+        ),
         ("theta", lambda: fx.maxent.causal_log_likelihood(fx.hex_D, np.ones((8, 6)))),
     ],
     "MaximumEntropyIRL.causal_log_likelihood_gradient": [
-        ("finite_horizon", lambda: fx.maxent.causal_log_likelihood_gradient(fx.hex_D, fx.hex_phi, fx.hex_theta)),
+        (
+            "finite_horizon",
+            lambda: fx.maxent.causal_log_likelihood_gradient(fx.hex_D, fx.hex_phi, fx.hex_theta),
+        ),
     ],
-    "MaximumEntropyIRL.objective": [("phi", lambda: fx.maxent.objective(fx.hex_D, [NAN] * 7, fx.hex_theta))],
-    "MaximumEntropyIRL.iterates": [("phi", lambda: next(fx.maxent.iterates(fx.hex_D, [NAN], fx.hex_theta)))],
-    "MaximumEntropyIRL.optimize": [("phi", lambda: fx.maxent.optimize(fx.hex_D, "phi", fx.hex_theta))],
+    "MaximumEntropyIRL.objective": [
+        ("phi", lambda: fx.maxent.objective(fx.hex_D, [NAN] * 7, fx.hex_theta))
+    ],
+    "MaximumEntropyIRL.iterates": [
+        ("phi", lambda: next(fx.maxent.iterates(fx.hex_D, [NAN], fx.hex_theta)))
+    ],
+    "MaximumEntropyIRL.optimize": [
+        ("phi", lambda: fx.maxent.optimize(fx.hex_D, "phi", fx.hex_theta))
+    ],
     "enumerate_trajectories": [
         ("start", lambda: enumerate_trajectories(fx.trail.dense_T(), 999, 2)),
         ("horizon", lambda: enumerate_trajectories(fx.trail.dense_T(), 0, 0)),
@@ -837,8 +957,12 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
     "GAIL": [
         ("d", lambda: GAIL(fx.car, fx.car.valley_start, 0, 2, fx.policy)),
         ("inputs", lambda: GAIL(fx.car, fx.car.valley_start, 5, 2, fx.policy, inputs="pairs")),
-        ("discriminator", lambda: GAIL(fx.car, fx.car.valley_start, 5, 2, fx.policy,
-                                       discriminator=Discriminator(5))),
+        (
+            "discriminator",
+            lambda: GAIL(
+                fx.car, fx.car.valley_start, 5, 2, fx.policy, discriminator=Discriminator(5)
+            ),
+        ),
         ("gamma", lambda: GAIL(fx.car, fx.car.valley_start, 5, 2, fx.policy, gamma=2.0)),
         ("problem", lambda: GAIL("car", fx.car.valley_start, 5, 2, fx.policy)),
         ("b", lambda: GAIL(fx.car, "b", 5, 2, fx.policy)),
@@ -864,7 +988,10 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("D", lambda: next(fx.gail.iterates(fx.gail_D.visited_states(), fx.theta, rng=_rng()))),
         ("theta", lambda: next(fx.gail.iterates(fx.gail_D, np.zeros((3, 6)), rng=_rng()))),
     ],
-    "Discriminator": [("n_inputs", lambda: Discriminator(0)), ("n_hidden", lambda: Discriminator(3, -1))],
+    "Discriminator": [
+        ("n_inputs", lambda: Discriminator(0)),
+        ("n_hidden", lambda: Discriminator(3, -1)),
+    ],
     "Discriminator.initial_phi": [
         ("rng", lambda: Discriminator(3, 2).initial_phi(None)),
         ("scale", lambda: Discriminator(3, 2).initial_phi(_rng(), scale=0.0)),
@@ -875,9 +1002,15 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("phi", lambda: fx.disc.logits(np.zeros(2), fx.X)),
     ],
     "Discriminator.probability": [("phi", lambda: fx.disc.probability([NAN] * 4, fx.X))],
-    "Discriminator.log_probabilities": [("X", lambda: fx.disc.log_probabilities(fx.phi, np.zeros(3)))],
-    "Discriminator.objective": [("X_policy", lambda: fx.disc.objective(fx.phi, np.zeros((0, 3)), fx.X))],
-    "Discriminator.gradient": [("X_expert", lambda: fx.disc.gradient(fx.phi, fx.X, np.full((2, 3), NAN)))],
+    "Discriminator.log_probabilities": [
+        ("X", lambda: fx.disc.log_probabilities(fx.phi, np.zeros(3)))
+    ],
+    "Discriminator.objective": [
+        ("X_policy", lambda: fx.disc.objective(fx.phi, np.zeros((0, 3)), fx.X))
+    ],
+    "Discriminator.gradient": [
+        ("X_expert", lambda: fx.disc.gradient(fx.phi, fx.X, np.full((2, 3), NAN)))
+    ],
     "Discriminator.accuracy": [
         ("X_policy", lambda: fx.disc.accuracy(fx.phi, np.zeros((2, 99)), fx.X)),
         ("X_policy", lambda: fx.disc.accuracy(fx.phi, np.zeros((0, 3)), fx.X)),
@@ -895,7 +1028,10 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("states", lambda: StateActionPairs().pair_inputs(np.zeros(3), [0])),
         ("actions", lambda: StateActionPairs().pair_inputs(fx.states, np.full(6, 9))),
     ],
-    "TrajectoryWindows": [("length", lambda: TrajectoryWindows(0)), ("psi", lambda: TrajectoryWindows(2, psi=1))],
+    "TrajectoryWindows": [
+        ("length", lambda: TrajectoryWindows(0)),
+        ("psi", lambda: TrajectoryWindows(2, psi=1)),
+    ],
     "surrogate_reward": [
         ("discriminator", lambda: surrogate_reward("C", fx.phi, fx.X)),
         ("X", lambda: surrogate_reward(fx.disc, fx.phi, np.zeros((2, 5)))),
@@ -907,8 +1043,16 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("damping", lambda: TrustRegionUpdate(damping=-1.0)),
     ],
     "TrustRegionUpdate.natural_gradient": [
-        ("actions", lambda: fx.tru.natural_gradient(fx.policy, fx.theta, fx.states, np.full(6, 9), fx.adv)),
-        ("lam", lambda: fx.tru.natural_gradient(fx.policy, fx.theta, fx.states, fx.actions, fx.adv, lam=-1.0)),
+        (
+            "actions",
+            lambda: fx.tru.natural_gradient(fx.policy, fx.theta, fx.states, np.full(6, 9), fx.adv),
+        ),
+        (
+            "lam",
+            lambda: fx.tru.natural_gradient(
+                fx.policy, fx.theta, fx.states, fx.actions, fx.adv, lam=-1.0
+            ),
+        ),
     ],
     "TrustRegionUpdate.fisher_matrix": [
         ("states", lambda: fx.tru.fisher_matrix(fx.policy, fx.theta, np.zeros(3))),
@@ -916,7 +1060,10 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
     ],
     "TrustRegionUpdate.update": [
         ("policy", lambda: fx.tru.update(None, fx.theta, fx.states, fx.actions, fx.adv)),
-        ("advantages", lambda: fx.tru.update(fx.policy, fx.theta, fx.states, fx.actions, np.full(6, NAN))),
+        (
+            "advantages",
+            lambda: fx.tru.update(fx.policy, fx.theta, fx.states, fx.actions, np.full(6, NAN)),
+        ),
     ],
     "conjugate_gradient": [
         ("Av", lambda: conjugate_gradient(None, [1.0])),
@@ -926,19 +1073,6 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
     ],
     # ------------------------------------------------------------------ Exercise 18.5
     "elevator_features": [("floors", lambda: elevator_features([NAN]))],
-    "elevator_max_entropy": [
-        ("lobby_share", lambda: elevator_max_entropy(4.6, 2.0)),
-        ("mean_floor", lambda: elevator_max_entropy(99.0)),
-    ],
-    "max_entropy_distribution": [
-        ("Phi", lambda: max_entropy_distribution(np.zeros(3))),
-        ("mu", lambda: max_entropy_distribution(np.zeros((3, 2)), [1.0, 2.0, 3.0])),
-        ("mu", lambda: max_entropy_distribution(np.zeros((3, 2)))),
-    ],
-    "most_entropic": [
-        ("policies", lambda: most_entropic([1, 2])),
-        ("policies", lambda: most_entropic({"A": [0.5, 0.6]})),
-    ],
     # ------------------------------------------------------------------ Gymnasium
     "GymnasiumProblem": [
         ("env", lambda: GymnasiumProblem(3)),
@@ -947,7 +1081,9 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
     "GymnasiumProblem.make_env": [("sutton", lambda: fx.cartpole.make_env(sutton=1))],
     "GymnasiumProblem.is_terminal": [("states", lambda: fx.cartpole.is_terminal(np.zeros((2, 3))))],
     "GymnasiumProblem.step": [("actions", lambda: fx.cartpole.step(fx.cp_states, [5, 5, 5]))],
-    "GymnasiumProblem.transition": [("rng", lambda: fx.cartpole.transition(fx.cp_states, [0, 1, 0], None))],
+    "GymnasiumProblem.transition": [
+        ("rng", lambda: fx.cartpole.transition(fx.cp_states, [0, 1, 0], None))
+    ],
     "GymnasiumProblem.reward": [("actions", lambda: fx.cartpole.reward(fx.cp_states, [0]))],
     "GymnasiumProblem.initial_states": [("m", lambda: fx.cartpole.initial_states(_rng(), 0))],
     "GymnasiumProblem.reset_states": [("seeds", lambda: fx.cartpole.reset_states([-1]))],
@@ -957,7 +1093,9 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ("rng", lambda: GymnasiumAgent(cartpole_expert, rng=3.0)),
         ("theta", lambda: GymnasiumAgent(fx.cp_policy, np.zeros((3, 5)))),
     ],
-    "GymnasiumAgent.probabilities": [("observation", lambda: fx.agent.probabilities(np.zeros((2, 4))))],
+    "GymnasiumAgent.probabilities": [
+        ("observation", lambda: fx.agent.probabilities(np.zeros((2, 4))))
+    ],
     "GymnasiumAgent.act": [("observation", lambda: fx.agent.act([NAN] * 4))],
     "gymnasium_episodes": [
         ("act", lambda: gymnasium_episodes("CartPole-v1", None, [0])),
@@ -1005,69 +1143,116 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
 # that each really has no parameter besides self / cls).
 NO_INPUT = {
     # zero-argument functions and alternative constructors
-    "mountain_car_cost", "elevator_policies", "book_style", "MountainCar.gymnasium",
+    "elevator_policies",
+    "book_style",
+    "MountainCar.gymnasium",
     # read-only views and conversions of an object already validated at construction
-    "SoftmaxPolicy.initial_theta", "StateBinning.centers", "DiscreteConditionalPolicy.sampler",
-    "Trajectories.visited_states", "Trajectories.taken_actions", "Trajectories.episodes",
+    "SoftmaxPolicy.initial_theta",
+    "StateBinning.centers",
+    "DiscreteConditionalPolicy.sampler",
+    "Trajectories.visited_states",
+    "Trajectories.taken_actions",
+    "Trajectories.episodes",
     "Demonstrations.trajectories",
     "DiscreteBayesianNetwork.joint",
-    "DiscreteMDP.dense_T", "DiscreteMDP.to_sparse", "DiscreteMDP.to_dense",
-    "DiscreteTrajectories.pairs", "TabularPolicy.uniform",
-    "HexWorld.special_states", "HexWorld.centers", "HexWorld.tile_features",
-    "GridWorld.features", "ForkedTrail.all_fork_policies_mu",
-    "LaneChange.right_only", "LaneChange.left_only",
+    "DiscreteMDP.dense_T",
+    "DiscreteMDP.to_sparse",
+    "DiscreteMDP.to_dense",
+    "DiscreteTrajectories.pairs",
+    "TabularPolicy.uniform",
+    "HexWorld.special_states",
+    "HexWorld.centers",
+    "HexWorld.tile_features",
+    "GridWorld.features",
+    "ForkedTrail.all_fork_policies_mu",
+    "LaneChange.right_only",
+    "LaneChange.left_only",
     "StateActionPairs.absorbing_input",
     # widget buttons and views (state changes without arguments)
-    "LabellingWidget.undo", "LabellingWidget.agreement", "LabellingWidget.render_png",
-    "DrivingWidget.demonstrations", "DrivingWidget.trace", "DrivingWidget.new_run",
-    "DrivingWidget.clear", "DrivingWidget.hold_redraw", "DrivingWidget.figure",
+    "LabellingWidget.undo",
+    "LabellingWidget.agreement",
+    "LabellingWidget.render_png",
+    "DrivingWidget.demonstrations",
+    "DrivingWidget.trace",
+    "DrivingWidget.new_run",
+    "DrivingWidget.clear",
+    "DrivingWidget.hold_redraw",
+    "DrivingWidget.figure",
 }
 
-CASES.update({
-    # ------------------------------------------------------------------ Sections 18.7 and 18.8
-    "MountainCarGrid": [
-        ("n_x", lambda: MountainCarGrid(n_x=1)),
-        ("gamma", lambda: MountainCarGrid(gamma=1.0)),
-        ("car", lambda: MountainCarGrid(car="car")),
-        ("noise_std", lambda: MountainCarGrid(noise_std=-1.0)),
-    ],
-    "MountainCarGrid.cells": [("states", lambda: fx.car_grid.cells(np.zeros(2)))],
-    "MountainCarGrid.cell_distribution": [("states", lambda: fx.car_grid.cell_distribution(np.zeros((0, 2))))],
-    "MountainCarGrid.valley_distribution": [("n", lambda: fx.car_grid.valley_distribution(0))],
-    "MountainCarGrid.optimal_policy": [("R", lambda: fx.car_grid.optimal_policy(np.zeros(3)))],
-    "MountainCarGrid.expected_steps": [
-        ("horizon", lambda: fx.car_grid.expected_steps(fx.grid_table, horizon=0)),
-        ("table", lambda: fx.car_grid.expected_steps(np.ones((2, 2)))),
-    ],
-    "MountainCarGrid.trajectories": [
-        ("tau", lambda: fx.car_grid.trajectories("tau")),
-        ("fill_action", lambda: fx.car_grid.trajectories(fx.traj, fill_action=5)),
-        ("d", lambda: fx.car_grid.trajectories(fx.traj, d=99)),
-    ],
-    "MountainCarGrid.tile_features": [("n_tiles_x", lambda: fx.car_grid.tile_features(0))],
-    "grid_act": [
-        ("grid", lambda: grid_act("grid", fx.grid_table)),
-        ("table", lambda: grid_act(fx.car_grid, np.ones((2, 2)))),
-    ],
-    "rollout_assigned": [
-        ("acts", lambda: rollout_assigned(fx.car, [], [0], fx.states[:1], 5, _rng())),
-        ("assignment", lambda: rollout_assigned(fx.car, [_expert_act], [3], fx.states[:1], 5, _rng())),
-        ("starts", lambda: rollout_assigned(fx.car, [_expert_act], [0], [[NAN, 0.0]], 5, _rng())),
-    ],
-    "rollout_mixture": [
-        ("lam", lambda: rollout_mixture(fx.car, [_expert_act], [0.5], fx.car.valley_start, 2, 5, _rng())),
-        ("m", lambda: rollout_mixture(fx.car, [_expert_act], [1.0], fx.car.valley_start, 0, 5, _rng())),
-    ],
-})
+CASES.update(
+    {
+        # ------------------------------------------------------------------ Sections 18.7 and 18.8
+        "MountainCarGrid": [
+            ("n_x", lambda: MountainCarGrid(n_x=1)),
+            ("gamma", lambda: MountainCarGrid(gamma=1.0)),
+            ("car", lambda: MountainCarGrid(car="car")),
+            ("noise_std", lambda: MountainCarGrid(noise_std=-1.0)),
+        ],
+        "MountainCarGrid.cells": [("states", lambda: fx.car_grid.cells(np.zeros(2)))],
+        "MountainCarGrid.cell_distribution": [
+            ("states", lambda: fx.car_grid.cell_distribution(np.zeros((0, 2))))
+        ],
+        "MountainCarGrid.valley_distribution": [("n", lambda: fx.car_grid.valley_distribution(0))],
+        "MountainCarGrid.optimal_policy": [("R", lambda: fx.car_grid.optimal_policy(np.zeros(3)))],
+        "MountainCarGrid.expected_steps": [
+            ("horizon", lambda: fx.car_grid.expected_steps(fx.grid_table, horizon=0)),
+            ("table", lambda: fx.car_grid.expected_steps(np.ones((2, 2)))),
+        ],
+        "MountainCarGrid.trajectories": [
+            ("tau", lambda: fx.car_grid.trajectories("tau")),
+            ("fill_action", lambda: fx.car_grid.trajectories(fx.traj, fill_action=5)),
+            ("d", lambda: fx.car_grid.trajectories(fx.traj, d=99)),
+        ],
+        "MountainCarGrid.tile_features": [("n_tiles_x", lambda: fx.car_grid.tile_features(0))],
+        "grid_act": [
+            ("grid", lambda: grid_act("grid", fx.grid_table)),
+            ("table", lambda: grid_act(fx.car_grid, np.ones((2, 2)))),
+        ],
+        "rollout_assigned": [
+            ("acts", lambda: rollout_assigned(fx.car, [], [0], fx.states[:1], 5, _rng())),
+            (
+                "assignment",
+                lambda: rollout_assigned(fx.car, [_expert_act], [3], fx.states[:1], 5, _rng()),
+            ),
+            (
+                "starts",
+                lambda: rollout_assigned(fx.car, [_expert_act], [0], [[NAN, 0.0]], 5, _rng()),
+            ),
+        ],
+        "rollout_mixture": [
+            (
+                "lam",
+                lambda: rollout_mixture(
+                    fx.car, [_expert_act], [0.5], fx.car.valley_start, 2, 5, _rng()
+                ),
+            ),
+            (
+                "m",
+                lambda: rollout_mixture(
+                    fx.car, [_expert_act], [1.0], fx.car.valley_start, 0, 5, _rng()
+                ),
+            ),
+        ],
+    }
+)
 NO_INPUT |= {"MountainCarGrid.sample_points"}
 
 # The summary's result records (Section 18.7) check their fields too.
-CASES.update({
-    "as_rng": [("rng", lambda: as_rng(None)), ("rng", lambda: as_rng(-1)), ("rng", lambda: as_rng(np.random.RandomState(0)))],
-    "save_figure": [("fig", lambda: save_figure("fig", "example-18.1", "c")),
-                    ("label", lambda: save_figure(_a_figure(), "Example 18.1", "c")),
-                    ("caption", lambda: save_figure(_a_figure(), "example-18.1", " "))],
-})
+CASES.update(
+    {
+        "as_rng": [
+            ("rng", lambda: as_rng(None)),
+            ("rng", lambda: as_rng(-1)),
+            ("rng", lambda: as_rng(np.random.RandomState(0))),
+        ],
+        "save_figure": [
+            ("fig", lambda: save_figure("fig", "example-18.1", "c")),
+            ("label", lambda: save_figure(_a_figure(), "Example 18.1", "c")),
+            ("caption", lambda: save_figure(_a_figure(), "example-18.1", " ")),
+        ],
+    }
+)
 
 
 # The network policy and classifier cloning (issue 13), registered once they are exported.
@@ -1087,35 +1272,59 @@ def _cloning(**kw):
 
 if "MLPPolicy" in chapter18.__all__:
     _theta47 = np.zeros(47)
-    CASES.update({
-        "MLPPolicy": [("hidden", lambda: type(_mlp())(mountain_car_features, 3, 7, (0,))),
-                      ("hidden", lambda: type(_mlp())(mountain_car_features, 3, 7, "4")),
-                      ("n_features", lambda: type(_mlp())(mountain_car_features, 3, 0))],
-        "MLPPolicy.initial_theta": [("rng", lambda: _mlp().initial_theta(None))],
-        "MLPPolicy.check_theta": [("theta", lambda: _mlp().check_theta(np.zeros(3)))],
-        "MLPPolicy.weights": [("theta", lambda: _mlp().weights(np.zeros(3)))],
-        "MLPPolicy.feature_matrix": [("states", lambda: _mlp().feature_matrix(np.zeros(2)))],
-        "MLPPolicy.logits": [("theta", lambda: _mlp().logits(np.full(47, NAN), fx.states))],
-        "MLPPolicy.log_probabilities": [("states", lambda: _mlp().log_probabilities(_theta47, [[NAN, 0.0]]))],
-        "MLPPolicy.probabilities": [("theta", lambda: _mlp().probabilities(np.zeros((3, 7)), fx.states))],
-        "MLPPolicy.sample": [("rng", lambda: _mlp().sample(_theta47, fx.states, None))],
-        "MLPPolicy.sampler": [("theta", lambda: _mlp().sampler(np.zeros(2)))],
-        "MLPPolicy.log_likelihood": [("actions", lambda: _mlp().log_likelihood(_theta47, fx.states, np.full(6, 3)))],
-        "MLPPolicy.grad_log_pi": [("actions", lambda: _mlp().grad_log_pi(_theta47, [0], fx.states))],
-    })
+    CASES.update(
+        {
+            "MLPPolicy": [
+                ("hidden", lambda: type(_mlp())(mountain_car_features, 3, 7, (0,))),
+                ("hidden", lambda: type(_mlp())(mountain_car_features, 3, 7, "4")),
+                ("n_features", lambda: type(_mlp())(mountain_car_features, 3, 0)),
+            ],
+            "MLPPolicy.initial_theta": [("rng", lambda: _mlp().initial_theta(None))],
+            "MLPPolicy.check_theta": [("theta", lambda: _mlp().check_theta(np.zeros(3)))],
+            "MLPPolicy.weights": [("theta", lambda: _mlp().weights(np.zeros(3)))],
+            "MLPPolicy.feature_matrix": [("states", lambda: _mlp().feature_matrix(np.zeros(2)))],
+            "MLPPolicy.logits": [("theta", lambda: _mlp().logits(np.full(47, NAN), fx.states))],
+            "MLPPolicy.log_probabilities": [
+                ("states", lambda: _mlp().log_probabilities(_theta47, [[NAN, 0.0]]))
+            ],
+            "MLPPolicy.probabilities": [
+                ("theta", lambda: _mlp().probabilities(np.zeros((3, 7)), fx.states))
+            ],
+            "MLPPolicy.sample": [("rng", lambda: _mlp().sample(_theta47, fx.states, None))],
+            "MLPPolicy.sampler": [("theta", lambda: _mlp().sampler(np.zeros(2)))],
+            "MLPPolicy.log_likelihood": [
+                ("actions", lambda: _mlp().log_likelihood(_theta47, fx.states, np.full(6, 3)))
+            ],
+            "MLPPolicy.grad_log_pi": [
+                ("actions", lambda: _mlp().grad_log_pi(_theta47, [0], fx.states))
+            ],
+        }
+    )
 if "ClassifierCloning" in chapter18.__all__:
-    CASES.update({
-        "ClassifierCloning": [("estimator", lambda: _cloning(estimator=object())),
-                              ("features", lambda: _cloning(features=3)),
-                              ("n_actions", lambda: _cloning(n_actions=0))],
-        "ClassifierCloning.inputs": [("states", lambda: _cloning().inputs(np.zeros(2)))],
-        "ClassifierCloning.check_theta": [("theta", lambda: _cloning().check_theta(np.zeros(3)))],
-        "ClassifierCloning.optimize": [("D", lambda: _cloning().optimize([1, 2], _cloning().initial_theta())),
-                                       ("theta", lambda: _cloning().optimize(fx.D, np.zeros(3)))],
-        "ClassifierCloning.probabilities": [("states", lambda: _cloning().probabilities(_cloning().initial_theta(),
-                                                                                      [[NAN, 0.0]]))],
-        "ClassifierCloning.sampler": [("theta", lambda: _cloning().sampler(None))],
-    })
+    CASES.update(
+        {
+            "ClassifierCloning": [
+                ("estimator", lambda: _cloning(estimator=object())),
+                ("features", lambda: _cloning(features=3)),
+                ("n_actions", lambda: _cloning(n_actions=0)),
+            ],
+            "ClassifierCloning.inputs": [("states", lambda: _cloning().inputs(np.zeros(2)))],
+            "ClassifierCloning.check_theta": [
+                ("theta", lambda: _cloning().check_theta(np.zeros(3)))
+            ],
+            "ClassifierCloning.optimize": [
+                ("D", lambda: _cloning().optimize([1, 2], _cloning().initial_theta())),
+                ("theta", lambda: _cloning().optimize(fx.D, np.zeros(3))),
+            ],
+            "ClassifierCloning.probabilities": [
+                (
+                    "states",
+                    lambda: _cloning().probabilities(_cloning().initial_theta(), [[NAN, 0.0]]),
+                )
+            ],
+            "ClassifierCloning.sampler": [("theta", lambda: _cloning().sampler(None))],
+        }
+    )
     NO_INPUT |= {"ClassifierCloning.initial_theta"}
 
 
@@ -1127,7 +1336,11 @@ def public_entries() -> dict[str, object]:
         obj = getattr(chapter18, name)
         if inspect.isclass(obj):
             out[name] = obj
-            fields = {f.name for f in dataclasses.fields(obj)} if dataclasses.is_dataclass(obj) else set()
+            fields = (
+                {f.name for f in dataclasses.fields(obj)}
+                if dataclasses.is_dataclass(obj)
+                else set()
+            )
             for attr, value in vars(obj).items():
                 if attr.startswith("_") or attr in fields:
                     continue

@@ -11,11 +11,12 @@ from chapter18 import (
     Demonstrations,
     MountainCar,
     SoftmaxPolicy,
-    mountain_car_cost,
     mountain_car_expert,
     mountain_car_features,
     rollout,
 )
+
+COST = np.array([[0, 1, 2], [1, 0, 1], [2, 1, 0]])  # |a_true - a_pred| over -1, 0, +1 (Ex. 18.2)
 
 
 @pytest.fixture
@@ -140,12 +141,8 @@ def test_bad_bc_inputs(policy, demos):
         wrong.optimize(demos, theta)
 
 
-def test_mountain_car_cost_matrix():
-    np.testing.assert_array_equal(mountain_car_cost(), [[0, 1, 2], [1, 0, 1], [2, 1, 0]])
-
-
 def test_cost_sensitive_gradient_and_descent(policy, demos, rng):
-    cs = CostSensitiveClassification(0.5, 1, policy, mountain_car_cost())
+    cs = CostSensitiveClassification(0.5, 1, policy, COST)
     theta = rng.normal(size=(3, 7)) * 0.3
     # one step of size alpha equals theta - alpha * numerical gradient of the expected cost
     eps = 1e-6
@@ -156,12 +153,12 @@ def test_cost_sensitive_gradient_and_descent(policy, demos, rng):
         tm[j] -= eps
         fd[j] = (cs.expected_cost(demos, tp) - cs.expected_cost(demos, tm)) / (2 * eps)
     np.testing.assert_allclose(cs.optimize(demos, theta), theta - 0.5 * fd, atol=1e-7)
-    long = CostSensitiveClassification(1.0, 100, policy, mountain_car_cost())
+    long = CostSensitiveClassification(1.0, 100, policy, COST)
     assert long.expected_cost(demos, long.optimize(demos, theta)) < cs.expected_cost(demos, theta)
 
 
 def test_cost_sensitive_iterates_descend_and_optimize_is_the_last(policy, demos, rng):
-    cs = CostSensitiveClassification(1.0, 30, policy, mountain_car_cost())
+    cs = CostSensitiveClassification(1.0, 30, policy, COST)
     theta = rng.normal(size=(3, 7)) * 0.3
     history = list(cs.iterates(demos, theta))
     assert [it.k for it in history] == list(range(1, 31))
@@ -171,7 +168,7 @@ def test_cost_sensitive_iterates_descend_and_optimize_is_the_last(policy, demos,
 
 
 def test_cost_sensitive_callable_cost_equals_matrix(policy, demos):
-    C = mountain_car_cost()
+    C = COST
     by_matrix = CostSensitiveClassification(1.0, 5, policy, C).optimize(demos, np.zeros((3, 7)))
     by_callable = CostSensitiveClassification(1.0, 5, policy, lambda s, a: C[a]).optimize(
         demos, np.zeros((3, 7)))
@@ -182,9 +179,9 @@ def test_bad_cost_sensitive_inputs(policy):
     with pytest.raises(ValueError, match="cost"):
         CostSensitiveClassification(1.0, 5, policy, np.ones((3, 2)))
     with pytest.raises(TypeError, match="policy"):
-        CostSensitiveClassification(1.0, 5, object(), mountain_car_cost())
+        CostSensitiveClassification(1.0, 5, object(), COST)
     with pytest.raises(ValueError, match="alpha"):
-        CostSensitiveClassification(-1.0, 5, policy, mountain_car_cost())
+        CostSensitiveClassification(-1.0, 5, policy, COST)
 
 
 # ------------------------------------------------------------------ Section 18.1's figures

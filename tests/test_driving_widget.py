@@ -62,7 +62,10 @@ def test_new_run_keeps_the_record_and_clear_forgets_it(widget):
     widget.drive([2, 2, 2])
     widget.new_run()
     np.testing.assert_array_equal(widget.state, [-0.5, 0.0])
-    assert "Run 2: back at the start." in widget.status.value and "run 2, step 0, 3 pairs" in widget.status.value
+    assert (
+        "Run 2: back at the start." in widget.status.value
+        and "run 2, step 0, 3 pairs" in widget.status.value
+    )
     widget.drive([0, 0])
     assert widget.n_pairs == 5 and widget.n_runs == 2 and widget.steps == 2
     np.testing.assert_array_equal(widget.demonstrations().actions, [2, 2, 2, 0, 0])
@@ -145,7 +148,11 @@ def test_the_widget_displays_as_its_box(widget):
     bundle = widget._repr_mimebundle_()
     assert "application/vnd.jupyter.widget-view+json" in bundle
     assert bundle["application/vnd.jupyter.widget-view+json"]["model_id"] == widget.box.model_id
-    assert bundle["text/plain"] == repr(widget) == "DrivingWidget(runs=0, pairs=0, state=(-0.500, 0.0000))"
+    assert (
+        bundle["text/plain"]
+        == repr(widget)
+        == "DrivingWidget(runs=0, pairs=0, state=(-0.500, 0.0000))"
+    )
 
 
 def test_bad_arguments_are_refused(widget):

@@ -55,10 +55,22 @@ def test_max_margin_irl_matches_a_right_only_driver_with_a_left_only_one():
     F = feature_table(road.beta, road.n_states, 3)
     expert = road.right_only()
     mu_E = road.feature_expectations(expert, F, depth=d)
-    np.testing.assert_allclose(mu_E, road.feature_expectations(road.left_only(), F, depth=d), atol=1e-12)
+    np.testing.assert_allclose(
+        mu_E, road.feature_expectations(road.left_only(), F, depth=d), atol=1e-12
+    )
     tabular = TabularPolicy(road.n_states, 3)
-    irl = InverseReinforcementLearning(road, None, d, 1, tabular, road.beta, mu_E, DynamicProgrammingRL(road, road.beta),
-                                       epsilon=1e-6, exact=True)
+    irl = InverseReinforcementLearning(
+        road,
+        None,
+        d,
+        1,
+        tabular,
+        road.beta,
+        mu_E,
+        DynamicProgrammingRL(road, road.beta),
+        epsilon=1e-6,
+        exact=True,
+    )
     lam, tables = irl.optimize(tabular.uniform())
     learned = tables[int(np.argmax(lam))]
     np.testing.assert_allclose(road.feature_expectations(learned, F, depth=d), mu_E, atol=1e-9)
@@ -80,11 +92,16 @@ def test_the_table_generalizes_worse_than_the_softmax_with_few_demonstrations():
     table_gap, soft_gap, cover = [], [], []
     for N in (2, 10):
         S, A = pool.states[:N, :-1][pool.active[:N]], pool.actions[:N][pool.active[:N]]
-        table = DiscreteConditionalPolicy.fit(StateBinning((car.x_min, car.v_min), (car.x_max, car.v_max), 20), S, A, 3)
+        table = DiscreteConditionalPolicy.fit(
+            StateBinning((car.x_min, car.v_min), (car.x_max, car.v_max), 20), S, A, 3
+        )
         assert agree(table.probabilities(S), A) > 0.99  # a deterministic expert: counts fit exactly
         table_gap.append(agree(table.probabilities(S), A) - agree(table.probabilities(S_f), a_f))
         theta = bc.optimize((S, A), softmax.initial_theta())
-        soft_gap.append(agree(softmax.probabilities(theta, S), A) - agree(softmax.probabilities(theta, S_f), a_f))
+        soft_gap.append(
+            agree(softmax.probabilities(theta, S), A)
+            - agree(softmax.probabilities(theta, S_f), a_f)
+        )
         cover.append(float(table.covered(S_f).mean()))
     assert table_gap[0] > table_gap[1] > 0  # more data, smaller gap
     assert np.all(np.array(soft_gap) < np.array(table_gap))

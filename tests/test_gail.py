@@ -1,13 +1,18 @@
-"""GAIL (Section 18.6): the discriminator, its inputs, the surrogate reward, short runs, the drawings."""
+"""GAIL (Section 18.6): the discriminator, its inputs, the surrogate reward, runs, the drawings."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from matplotlib.figure import Figure
 
-from chapter18 import MountainCar, SoftmaxPolicy, mountain_car_expert, mountain_car_features, rollout
+from chapter18 import (
+    MountainCar,
+    SoftmaxPolicy,
+    mountain_car_expert,
+    mountain_car_features,
+    rollout,
+)
 from chapter18.algorithms.gail import (
     GAIL,
     Discriminator,
@@ -19,7 +24,12 @@ from chapter18.algorithms.gail import (
     surrogate_reward,
 )
 from chapter18.algorithms.trust_region import TrustRegionUpdate
-from chapter18.plotting.gail import draw_discriminator, figure_18_3, gail_evolution_figure, gail_training_figure
+from chapter18.plotting.gail import (
+    draw_discriminator,
+    figure_18_3,
+    gail_evolution_figure,
+    gail_training_figure,
+)
 from chapter18.plotting.style import book_style
 
 
@@ -42,8 +52,12 @@ def test_discriminator_gradient_matches_finite_differences(rng, n_hidden):
     Xp, Xe = rng.normal(size=(40, 5)), rng.normal(loc=0.5, size=(30, 5))
     g = C.gradient(phi, Xp, Xe)
     h = 1e-6
-    fd = np.array([(C.objective(phi + h * e, Xp, Xe) - C.objective(phi - h * e, Xp, Xe)) / (2 * h)
-                   for e in np.eye(C.n_params)])
+    fd = np.array(
+        [
+            (C.objective(phi + h * e, Xp, Xe) - C.objective(phi - h * e, Xp, Xe)) / (2 * h)
+            for e in np.eye(C.n_params)
+        ]
+    )
     assert np.allclose(g, fd, atol=1e-7)
 
 
@@ -118,7 +132,9 @@ def test_pair_inputs_mark_the_absorbing_goal(expert_data):
     act = D.active
     assert np.all(X[~act, :21] == 0) and np.all(X[~act, 21] == 1)
     assert np.all(X[act, 21] == 0)
-    assert np.allclose(X[act, :21], mountain_car_pair_features(D.visited_states(), D.taken_actions()))
+    assert np.allclose(
+        X[act, :21], mountain_car_pair_features(D.visited_states(), D.taken_actions())
+    )
     Xn, valid_n = StateActionPairs(absorbing=False)(D)
     assert Xn.shape == (D.m, D.d, 21) and np.array_equal(valid_n, act)
 
@@ -151,8 +167,18 @@ def car_gail(rng, n_expert=20, d=250, m=20, k_max=30, epsilon=0.02, window=1, n_
     car = MountainCar()
     D = rollout(car, lambda s, r: mountain_car_expert(s), car.valley_start, n_expert, d, rng)
     inputs = StateActionPairs() if window == 1 else TrajectoryWindows(window)
-    gail = GAIL(car, car.valley_start, d, m, SoftmaxPolicy(mountain_car_features, 3, 7), inputs,
-                Discriminator(inputs.n_inputs, n_hidden), TrustRegionUpdate(epsilon=epsilon), k_max=k_max, **kw)
+    gail = GAIL(
+        car,
+        car.valley_start,
+        d,
+        m,
+        SoftmaxPolicy(mountain_car_features, 3, 7),
+        inputs,
+        Discriminator(inputs.n_inputs, n_hidden),
+        TrustRegionUpdate(epsilon=epsilon),
+        k_max=k_max,
+        **kw,
+    )
     return gail, D
 
 
@@ -170,7 +196,11 @@ def test_short_gail_run_learns_to_reach_the_goal(short_run):
     assert all(it.kl <= 0.05 + 1e-12 for it in history)
     assert all(it.improvement > 0 for it in history if it.accepted)
     # measured with the true reward only: reached by the end, not at the start
-    assert history[0].success_rate == 0.0 and history[0].steps == 250.0 and history[0].true_return == -250.0
+    assert (
+        history[0].success_rate == 0.0
+        and history[0].steps == 250.0
+        and history[0].true_return == -250.0
+    )
     check = gail.simulate(history[-1].theta, np.random.default_rng(99))
     assert check.success_rate >= 0.8
     acc = np.array([it.accuracy for it in history])
@@ -180,8 +210,10 @@ def test_short_gail_run_learns_to_reach_the_goal(short_run):
 def test_records_chain_and_hold_what_they_measured(short_run):
     gail, D, history = short_run
     assert not history[0].theta_before.any()  # the uniform start
-    for prev, it in zip(history, history[1:]):
-        assert np.array_equal(it.theta_before, prev.theta)  # each iteration rolls out the last step's policy
+    for prev, it in zip(history, history[1:], strict=False):
+        assert np.array_equal(
+            it.theta_before, prev.theta
+        )  # each iteration rolls out the last step's policy
     C = gail.discriminator
     X_expert = expert_inputs(gail.inputs, D)
     for it in (history[0], history[-1]):
@@ -227,7 +259,9 @@ def test_optimize_is_reproducible_and_does_not_mutate(rng):
 
 def _gail(**kw):
     mc = MountainCar()
-    base = dict(problem=mc, b=mc.valley_start, d=60, m=4, policy=SoftmaxPolicy(mountain_car_features, 3, 7))
+    base = dict(
+        problem=mc, b=mc.valley_start, d=60, m=4, policy=SoftmaxPolicy(mountain_car_features, 3, 7)
+    )
     base.update(kw)
     return GAIL(**base)
 
@@ -261,16 +295,21 @@ def test_bad_demonstrations_and_parameters_are_named(rng, expert_data):
     theta = np.zeros((3, 7))
     with pytest.raises(TypeError, match=r"^D"):
         gail.optimize((expert_data.visited_states(), expert_data.taken_actions()), theta, rng=rng)
-    short = rollout(MountainCar(), lambda s, r: mountain_car_expert(s), MountainCar().valley_start, 2, 30, rng)
+    short = rollout(
+        MountainCar(), lambda s, r: mountain_car_expert(s), MountainCar().valley_start, 2, 30, rng
+    )
     with pytest.raises(ValueError, match=r"^D"):
         gail.optimize(short, theta, rng=rng)  # depth 30, rollouts of depth 60
     bad_actions = expert_data.actions.copy()
     bad_actions[0, 0] = 5
-    broken = type(expert_data)(expert_data.states, bad_actions, expert_data.active, expert_data.rewards)
+    broken = type(expert_data)(
+        expert_data.states, bad_actions, expert_data.active, expert_data.rewards
+    )
     with pytest.raises(ValueError, match=r"^D"):
         gail.optimize(broken, theta, rng=rng)  # an action index out of range
-    flat = type(expert_data)(expert_data.states[:, :, :1], expert_data.actions, expert_data.active,
-                             expert_data.rewards)
+    flat = type(expert_data)(
+        expert_data.states[:, :, :1], expert_data.actions, expert_data.active, expert_data.rewards
+    )
     with pytest.raises(ValueError, match=r"^D"):
         gail.optimize(flat, theta, rng=rng)  # states with one column
     with pytest.raises(ValueError, match="theta"):
@@ -322,13 +361,23 @@ def test_evolution_and_training_figures_take_the_records(short_run):
         assert len(fig.axes) == 4 + 2  # two columns of two maps, and two colorbars
         assert fig.axes[0].get_title().startswith("iteration 1: accuracy")
         assert len(fig.axes[2].lines) >= 3 + 1  # bottom left: three rollouts and the goal line
-        fig = gail_training_figure({"a": history, "b": history[:5]}, expert={"steps": 120.0},
-                                   show=("accuracy", "steps", "kl"))
+        fig = gail_training_figure(
+            {"a": history, "b": history[:5]},
+            expert={"steps": 120.0},
+            show=("accuracy", "steps", "kl"),
+        )
     panels = fig.axes[:3]
-    assert [ax.get_ylabel() for ax in panels] == ["discriminator accuracy", "steps per rollout", "KL of the policy step"]
+    assert [ax.get_ylabel() for ax in panels] == [
+        "discriminator accuracy",
+        "steps per rollout",
+        "KL of the policy step",
+    ]
     assert np.array_equal(panels[2].lines[0].get_ydata(), [it.kl for it in history])
     with pytest.raises(ValueError, match="iterations"):
         gail_evolution_figure(gail, history, iterations=(0,))
+    windows = GAIL(gail.problem, gail.b, gail.d, gail.m, gail.policy, TrajectoryWindows(2))
+    with pytest.raises(TypeError, match="StateActionPairs"):  # the same mistake, the same error
+        gail_evolution_figure(windows, history, iterations=(1,))
     with pytest.raises(ValueError, match="show"):
         gail_training_figure({"a": history}, show=("loss",))
     with pytest.raises(TypeError, match="runs"):

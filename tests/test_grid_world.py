@@ -25,7 +25,7 @@ def test_shape_and_sparsity(small):
 def test_transitions_by_hand(small):
     T = small.dense_T()
     N, _E, S_, _W, STAY = range(5)
-    # corner (0, 0): north bumps (0.8 stay), slips east 0.1 to (0, 1) and west 0.1 into the wall (stay)
+    # corner (0, 0): north bumps (0.8 stay), slips east 0.1 to (0, 1), west 0.1 into the wall (stay)
     assert T[0, N, 0] == pytest.approx(0.9) and T[0, N, 1] == pytest.approx(0.1)
     # interior (1, 2) = state 7 going south: 0.8 to (2, 2), 0.1 to (1, 3) and (1, 1)
     assert (
@@ -41,7 +41,7 @@ def test_transitions_by_hand(small):
 
 def test_dense_and_sparse_grid_agree(small):
     dense = small.to_dense()
-    for a, b in zip(small.soft_value_iteration(), dense.soft_value_iteration()):
+    for a, b in zip(small.soft_value_iteration(), dense.soft_value_iteration(), strict=False):
         np.testing.assert_allclose(a, b, atol=1e-12)
     pi = small.optimal_policy()
     np.testing.assert_array_equal(pi, dense.optimal_policy())
@@ -54,7 +54,10 @@ def test_dense_and_sparse_grid_agree(small):
 
 def test_max_entropy_gradient_is_the_same_on_sparse_and_dense(small, rng):
     F = small.features()
-    grad_R = lambda phi, s, a: F[np.asarray(s)]
+
+    def grad_R(phi, s, a):
+        return F[np.asarray(s)]
+
     policy = TabularPolicy(small.n_states, small.n_actions)
     D = small.sample_trajectories(small.optimal_policy(), 30, 10, rng)
     phi = np.array([0.1, 0.2, -0.3, 0.0])

@@ -9,9 +9,9 @@ from chapter18 import HexWorld
 from chapter18.problems.hex_world import STANDARD_HEXES
 
 # fmt: off
-FACTS_ORDER = [(0, 0), (1, 0), (2, 0), (3, 0), (0, 1), (1, 1), (2, 1), (-1, 2), (0, 2), (1, 2), (2, 2),
-               (3, 2), (4, 2), (5, 2), (6, 2), (7, 2), (8, 2), (4, 1), (5, 0), (6, 0), (7, 0), (7, 1),
-               (8, 1), (9, 0)]
+FACTS_ORDER = [(0, 0), (1, 0), (2, 0), (3, 0), (0, 1), (1, 1), (2, 1), (-1, 2), (0, 2), (1, 2),
+               (2, 2), (3, 2), (4, 2), (5, 2), (6, 2), (7, 2), (8, 2), (4, 1), (5, 0), (6, 0),
+               (7, 0), (7, 1), (8, 1), (9, 0)]
 # fmt: on
 
 
@@ -41,7 +41,8 @@ def test_interior_tile_moves_and_veers(world):
 
 def test_bumping_into_the_edge(world):
     s = world.state_index((0, 0))
-    # west (index 3): (-1, 0) is off the map (0.7), north-west (-1, 1) off (0.15), south-west (0, -1) off (0.15)
+    # west (index 3): (-1, 0) is off the map (0.7), north-west (-1, 1) off (0.15),
+    # south-west (0, -1) off (0.15)
     assert world.T[s, 3, s] == pytest.approx(1.0)
     assert world.R[s, 3] == pytest.approx(-1.0)
     # east: (1, 0) on the map 0.7; veers to NE (0, 1) on the map, SE (1, -1) off the map

@@ -8,8 +8,16 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "chapter18"
 # Bottom to top. The top-level __init__ re-exports everything and is not ranked.
-LAYERS = {"_validation": 0, "sampling": 0, "data": 1, "problems": 2, "policies": 3,
-          "algorithms": 4, "plotting": 5, "widgets": 6}
+LAYERS = {
+    "_validation": 0,
+    "sampling": 0,
+    "data": 1,
+    "problems": 2,
+    "policies": 3,
+    "algorithms": 4,
+    "plotting": 5,
+    "widgets": 6,
+}
 
 
 def _layer(module: str) -> int | None:
@@ -22,7 +30,11 @@ def _imports():
         rel = path.relative_to(PACKAGE.parent).with_suffix("")
         module = ".".join(rel.parts)
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("chapter18"):
+            if (
+                isinstance(node, ast.ImportFrom)
+                and node.module
+                and node.module.startswith("chapter18")
+            ):
                 yield module, node.module, [a.name for a in node.names]
             elif isinstance(node, ast.Import):
                 for alias in node.names:
@@ -40,7 +52,12 @@ def test_layers_import_only_downwards():
 
 
 def test_no_private_names_cross_modules():
-    wrong = [f"{m} imports {n} from {t}" for m, t, names in _imports() for n in names if n.startswith("_")]
+    wrong = [
+        f"{m} imports {n} from {t}"
+        for m, t, names in _imports()
+        for n in names
+        if n.startswith("_")
+    ]
     assert not wrong, wrong
 
 

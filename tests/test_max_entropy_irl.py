@@ -149,6 +149,7 @@ def random_case(rng, S=5, A=3, k=4):
     F = (rng.random((S, A, k)) < 0.5).astype(float)
     mdp = DiscreteMDP(T, rng.normal(size=(S, A)), 0.9)
     policy = TabularPolicy(S, A)
+
     def grad_R(phi, s, a):
         return F[np.asarray(s), np.asarray(a)]
 
@@ -204,8 +205,9 @@ def test_ragged_demonstrations_count_over_their_own_lengths(rng, finite):
     _T, F, mdp, policy, grad_R, _RL = random_case(rng)
     d = 7
     RL = DynamicProgrammingRL(mdp, lambda s, a: F[s, a], soft=True, horizon=d if finite else None)
-    irl = MaximumEntropyIRL(mdp, None, d, policy, policy.probability, grad_R, RL, 0.1, 3,
-                            finite_horizon=finite)
+    irl = MaximumEntropyIRL(
+        mdp, None, d, policy, policy.probability, grad_R, RL, 0.1, 3, finite_horizon=finite
+    )
     D = mdp.sample_trajectories(policy.uniform(), 9, d, rng)
     lengths = [7, 2, 5, 7, 1, 3, 3, 6, 4]
     trajs = ragged(D, lengths)
@@ -216,8 +218,9 @@ def test_ragged_demonstrations_count_over_their_own_lengths(rng, finite):
     np.testing.assert_allclose(whole, parts, atol=1e-10)  # D is the sum of its parts
     # and each part is exact: expert counts minus the depth-L feature expectations from b
     expert = sum(sum(0.9**t * F[s, a] for t, (s, a) in enumerate(tau)) for tau in trajs)
-    model = sum(mdp.feature_expectations(theta[d - L:] if finite else theta, F, depth=L)
-                for L in lengths)
+    model = sum(
+        mdp.feature_expectations(theta[d - L :] if finite else theta, F, depth=L) for L in lengths
+    )
     np.testing.assert_allclose(whole, expert - model, atol=1e-10)
 
 
@@ -233,9 +236,18 @@ def stochastic_case(rng, deterministic=False, S=6, A=3, k=4, d=5):
     D = mdp.sample_trajectories(rng.dirichlet(np.ones(A), size=S), 9, d, rng)
     b = np.bincount(D.states[:, 0], minlength=S) / D.m  # the demonstrations' starts
     RL = DynamicProgrammingRL(mdp, lambda s, a: F[s, a], soft=True, horizon=d)
-    irl = MaximumEntropyIRL(mdp, b, d, policy, policy.probability,
-                            lambda phi, s, a: F[np.asarray(s), np.asarray(a)], RL, 0.1, 3,
-                            finite_horizon=True)
+    irl = MaximumEntropyIRL(
+        mdp,
+        b,
+        d,
+        policy,
+        policy.probability,
+        lambda phi, s, a: F[np.asarray(s), np.asarray(a)],
+        RL,
+        0.1,
+        3,
+        finite_horizon=True,
+    )
     return irl, RL, D, rng.normal(size=k)
 
 
@@ -255,8 +267,9 @@ def test_finite_horizon_update_is_the_exact_gradient_on_stochastic_dynamics(rng)
     assert np.abs(exact - update).max() > 1e-2
     trajs = ragged(D, [5, 2, 4, 5, 1, 3, 3, 5, 4])  # ragged, with b not the starts per length
     fd_causal = central(lambda p: irl.causal_log_likelihood(trajs, RL(p)), phi)
-    np.testing.assert_allclose(irl.causal_log_likelihood_gradient(trajs, phi, RL(phi)), fd_causal,
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        irl.causal_log_likelihood_gradient(trajs, phi, RL(phi)), fd_causal, atol=1e-6
+    )
     l2 = dataclasses.replace(irl, l2=0.3)
     np.testing.assert_allclose(l2.gradient(D, phi, RL(phi)), update - 0.3 * phi, atol=1e-12)
     fd = central(lambda p: l2.objective(D, p, RL(p)), phi)
@@ -270,15 +283,21 @@ def test_on_deterministic_dynamics_the_objective_is_the_causal_log_likelihood(rn
     assert irl.objective(D, phi, theta) == pytest.approx(causal, abs=1e-9)
     fd_causal = central(lambda p: irl.causal_log_likelihood(D, RL(p)), phi)
     np.testing.assert_allclose(irl.gradient(D, phi, theta), fd_causal, atol=1e-6)
-    np.testing.assert_allclose(irl.causal_log_likelihood_gradient(D, phi, theta),
-                               irl.gradient(D, phi, theta), atol=1e-10)
+    np.testing.assert_allclose(
+        irl.causal_log_likelihood_gradient(D, phi, theta), irl.gradient(D, phi, theta), atol=1e-10
+    )
 
 
 def test_finite_horizon_rl_step_and_likelihood_by_hand(rng):
     irl, RL, D, phi = stochastic_case(rng)
     theta = RL(phi)
-    np.testing.assert_allclose(theta, irl.problem.soft_value_iteration(
-        irl.problem.R + np.einsum("sak,k->sa", RL.features, phi), horizon=5)[2], atol=1e-12)
+    np.testing.assert_allclose(
+        theta,
+        irl.problem.soft_value_iteration(
+            irl.problem.R + np.einsum("sak,k->sa", RL.features, phi), horizon=5
+        )[2],
+        atol=1e-12,
+    )
     s, a = D.pairs()
     by_hand = sum(0.9**t * np.log(theta[t, s[:, t], a[:, t]]).sum() for t in range(5))
     assert irl.causal_log_likelihood(D, theta) == pytest.approx(by_hand, abs=1e-10)
@@ -318,8 +337,9 @@ def test_hex_world_learning_matches_the_expert_visitation():
     F = world.tile_features()
     policy = TabularPolicy(world.n_states, world.n_actions)
     RL = DynamicProgrammingRL(world, lambda s, a: F[s], soft=True, tol=1e-8)
-    irl = MaximumEntropyIRL(world, b, 20, policy, policy.probability, lambda phi, s, a: F[s], RL,
-                            alpha=0.04, k_max=60)
+    irl = MaximumEntropyIRL(
+        world, b, 20, policy, policy.probability, lambda phi, s, a: F[s], RL, alpha=0.04, k_max=60
+    )
     its = list(irl.iterates(D, np.zeros(world.n_tiles), policy.uniform()))
     gaps = np.array([it.visitation_gap for it in its])
     ll = np.array([it.causal_log_likelihood for it in its])
@@ -387,18 +407,21 @@ def test_drawing_functions_take_the_iterations(rng):
     F = world.tile_features()
     policy = TabularPolicy(world.n_states, world.n_actions)
     RL = DynamicProgrammingRL(world, lambda s, a: F[s], soft=True, tol=1e-8)
-    irl = MaximumEntropyIRL(world, None, 8, policy, policy.probability, lambda phi, s, a: F[s], RL,
-                            alpha=0.05, k_max=4)
+    irl = MaximumEntropyIRL(
+        world, None, 8, policy, policy.probability, lambda phi, s, a: F[s], RL, alpha=0.05, k_max=4
+    )
     its = list(irl.iterates(D, np.zeros(world.n_tiles), policy.uniform()))
     fig = maxent_convergence_figure({"a": its, "b": its[:2]}, n_demonstrations=D.m)
     ax_ll, ax_gap = fig.axes
     assert ax_ll.get_ylabel() == "causal log likelihood per demonstration"
     assert ax_gap.get_yscale() == "log" and len(ax_ll.lines) == 2
-    np.testing.assert_allclose(ax_ll.lines[0].get_ydata(),
-                               [it.causal_log_likelihood / D.m for it in its])
+    np.testing.assert_allclose(
+        ax_ll.lines[0].get_ydata(), [it.causal_log_likelihood / D.m for it in its]
+    )
     ll, gap = draw_maxent_curves(fig.subplots(1, 2), its, D.m, log_axis=False)
     np.testing.assert_allclose(gap, [it.visitation_gap for it in its])
     pi = RL(its[-1].phi)
-    fig = maxent_reward_figure(world, its[-1].phi, irl.expert_visitation(D),
-                               irl.discounted_state_visitations(pi))
+    fig = maxent_reward_figure(
+        world, its[-1].phi, irl.expert_visitation(D), irl.discounted_state_visitations(pi)
+    )
     assert len([ax for ax in fig.axes if ax.get_title()]) == 4

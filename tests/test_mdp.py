@@ -1,4 +1,4 @@
-"""The discrete MDP toolkit: dynamic programs against loop translations, closed forms and sampling."""
+"""The discrete MDP toolkit: dynamic programs against loop translations, closed forms, sampling."""
 
 from __future__ import annotations
 
@@ -81,7 +81,7 @@ def test_state_reward_is_broadcast_over_actions(rng):
     r = rng.normal(size=5)
     a = soft_value_iteration(T, r, 0.9, 4)
     b = soft_value_iteration(T, np.repeat(r[:, None], 3, axis=1), 0.9, 4)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=False):
         np.testing.assert_array_equal(x, y)
 
 
@@ -141,11 +141,13 @@ def test_soft_policy_rows_and_occupancy_mass_property(S, A, H, seed, gamma):
 def test_sparse_transition_gives_the_same_numbers(rng):
     T, R = random_mdp(rng, S=8, A=3, sparse_rows=True)
     Ts = sp.csr_array(T.reshape(24, 8))
-    for a, b in zip(soft_value_iteration(T, R, 0.9, 7), soft_value_iteration(Ts, R, 0.9, 7)):
+    dense, sparse = soft_value_iteration(T, R, 0.9, 7), soft_value_iteration(Ts, R, 0.9, 7)
+    for a, b in zip(dense, sparse, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-13)
     pi = soft_value_iteration(T, R, 0.9, 7)[2]
     b0 = np.full(8, 1 / 8)
-    for a, b in zip(occupancy_measures(T, pi, b0, 0.9), occupancy_measures(Ts, pi, b0, 0.9)):
+    dense, sparse = occupancy_measures(T, pi, b0, 0.9), occupancy_measures(Ts, pi, b0, 0.9)
+    for a, b in zip(dense, sparse, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-14)
 
 
@@ -280,7 +282,7 @@ def test_dense_and_sparse_mdps_agree(rng):
     assert sparse.is_sparse and not dense.is_sparse
     np.testing.assert_allclose(sparse.dense_T(), T)
     np.testing.assert_allclose(dense.value_iteration()[0], sparse.value_iteration()[0], atol=1e-12)
-    for a, b in zip(dense.soft_value_iteration(), sparse.soft_value_iteration()):
+    for a, b in zip(dense.soft_value_iteration(), sparse.soft_value_iteration(), strict=False):
         np.testing.assert_allclose(a, b, atol=1e-12)
     pi = dense.soft_value_iteration()[2]
     np.testing.assert_allclose(
@@ -360,7 +362,10 @@ def test_tabular_policy_and_dynamic_programming_rl(rng):
     np.testing.assert_allclose(pol.probability(theta, np.array([0, 2]), np.array([1, 4])), 1 / 3)
     with pytest.raises(ValueError, match="theta"):
         pol.table(np.ones((5, 3)))
-    beta = lambda s, a: np.stack([R[s, a], np.ones(s.shape[0])], axis=1)
+
+    def beta(s, a):
+        return np.stack([R[s, a], np.ones(s.shape[0])], axis=1)
+
     F = feature_table(beta, 5, 3)
     assert F.shape == (5, 3, 2)
     hard = DynamicProgrammingRL(mdp, beta)(np.array([1.0, 0.0]))

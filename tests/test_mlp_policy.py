@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from chapter18 import (
-    BehavioralCloning,
     GAIL,
+    BehavioralCloning,
     DataSetAggregation,
     Demonstrations,
     MountainCar,
@@ -36,19 +36,29 @@ def test_gradients_match_finite_differences(rng, hidden):
     for j in range(theta.size):
         e = np.zeros_like(theta)
         e[j] = 1e-6
-        up, down = (policy.log_probabilities(theta + sign * e, states)[np.arange(6), actions] for sign in (1, -1))
+        up, down = (
+            policy.log_probabilities(theta + sign * e, states)[np.arange(6), actions]
+            for sign in (1, -1)
+        )
         numeric[:, j] = (up - down) / 2e-6
     np.testing.assert_allclose(G, numeric, atol=1e-7)
 
 
 def test_no_hidden_layer_is_the_linear_softmax_with_biases(rng):
-    mlp, linear = MLPPolicy(mountain_car_features, 3, 7, ()), SoftmaxPolicy(mountain_car_features, 3, 7)
+    mlp, linear = (
+        MLPPolicy(mountain_car_features, 3, 7, ()),
+        SoftmaxPolicy(mountain_car_features, 3, 7),
+    )
     W = rng.normal(size=(3, 7))
     states = MountainCar().uniform_start(rng, 10)
     theta = np.concatenate([W.ravel(), np.zeros(3)])
-    np.testing.assert_allclose(mlp.probabilities(theta, states), linear.probabilities(W, states), atol=1e-14)
+    np.testing.assert_allclose(
+        mlp.probabilities(theta, states), linear.probabilities(W, states), atol=1e-14
+    )
     a = rng.integers(0, 3, 10)
-    np.testing.assert_allclose(mlp.grad_log_pi(theta, a, states)[:, :21], linear.grad_log_pi(W, a, states).reshape(10, 21))
+    np.testing.assert_allclose(
+        mlp.grad_log_pi(theta, a, states)[:, :21], linear.grad_log_pi(W, a, states).reshape(10, 21)
+    )
 
 
 def test_rows_are_distributions_even_for_huge_weights(rng):
@@ -64,8 +74,12 @@ def test_rows_are_distributions_even_for_huge_weights(rng):
 
 def test_initial_theta_and_layout(rng):
     policy = MLPPolicy(mountain_car_features, 3, 7, (4, 5))
-    assert policy.layers == [(7, 4), (4, 5), (5, 3)] and policy.theta_shape == ((7 + 1) * 4 + (4 + 1) * 5 + (5 + 1) * 3,)
-    np.testing.assert_array_equal(policy.initial_theta(3), policy.initial_theta(np.random.default_rng(3)))
+    assert policy.layers == [(7, 4), (4, 5), (5, 3)] and policy.theta_shape == (
+        (7 + 1) * 4 + (4 + 1) * 5 + (5 + 1) * 3,
+    )
+    np.testing.assert_array_equal(
+        policy.initial_theta(3), policy.initial_theta(np.random.default_rng(3))
+    )
     assert not np.array_equal(policy.initial_theta(3), policy.initial_theta(4))
     theta = policy.initial_theta(0)
     (W1, b1), _, (W3, b3) = policy.weights(theta)
@@ -78,7 +92,12 @@ def test_initial_theta_and_layout(rng):
 
 
 def test_bad_arguments():
-    for hidden, error in (((0,), ValueError), ((2.5,), TypeError), ("32", TypeError), (3, TypeError)):
+    for hidden, error in (
+        ((0,), ValueError),
+        ((2.5,), TypeError),
+        ("32", TypeError),
+        (3, TypeError),
+    ):
         with pytest.raises(error, match="hidden"):
             MLPPolicy(mountain_car_features, 3, 7, hidden)
     policy = MLPPolicy(mountain_car_features, 3, 7, (4,))
@@ -91,7 +110,9 @@ def test_bad_arguments():
 
 
 def _expert_demonstrations(car, rng, m):
-    return rollout(car, lambda s, r: mountain_car_expert(s), car.valley_start, m, 300, rng).demonstrations(3)
+    return rollout(
+        car, lambda s, r: mountain_car_expert(s), car.valley_start, m, 300, rng
+    ).demonstrations(3)
 
 
 def test_behavioral_cloning_with_the_network_clones_the_expert(rng):
@@ -102,7 +123,9 @@ def test_behavioral_cloning_with_the_network_clones_the_expert(rng):
     theta0 = policy.initial_theta(rng)
     theta = bc.optimize(D, theta0)
     assert theta.shape == theta0.shape
-    assert policy.log_likelihood(theta, D.states, D.actions) > 0.5 * policy.log_likelihood(theta0, D.states, D.actions)
+    assert policy.log_likelihood(theta, D.states, D.actions) > 0.5 * policy.log_likelihood(
+        theta0, D.states, D.actions
+    )
     success = rollout(car, policy.sampler(theta), car.valley_start, 200, 300, rng).success_rate
     assert success >= 0.9
 
@@ -118,14 +141,28 @@ def network_setup(rng):
 def test_dagger_accepts_the_network(network_setup, rng):
     car, policy, bc = network_setup
     starts = car.valley_start(rng, 5)
-    dagger = DataSetAggregation(car, bc, k_max=2, m=2, d=50, b=car.valley_start, expert=mountain_car_expert, policy=policy)
-    theta = dagger.optimize(Demonstrations(starts, mountain_car_expert(starts), 3), policy.initial_theta(0), rng)
+    dagger = DataSetAggregation(
+        car, bc, k_max=2, m=2, d=50, b=car.valley_start, expert=mountain_car_expert, policy=policy
+    )
+    theta = dagger.optimize(
+        Demonstrations(starts, mountain_car_expert(starts), 3), policy.initial_theta(0), rng
+    )
     assert np.shape(theta) == policy.theta_shape and np.all(np.isfinite(theta))
 
 
 def test_smile_accepts_the_network(network_setup, rng):
     car, policy, bc = network_setup
-    smile = SMILe(car, bc, k_max=2, m=2, d=50, b=car.valley_start, beta=0.5, expert=mountain_car_expert, policy=policy)
+    smile = SMILe(
+        car,
+        bc,
+        k_max=2,
+        m=2,
+        d=50,
+        b=car.valley_start,
+        beta=0.5,
+        expert=mountain_car_expert,
+        policy=policy,
+    )
     Ps, thetas = smile.optimize(policy.initial_theta(0), rng)
     assert len(thetas) == 2 and all(np.shape(t) == policy.theta_shape for t in thetas)
 

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from chapter18.data.rollouts import rollout
 from chapter18.problems.mountain_car import MountainCar, mountain_car_expert
 from chapter18.problems.mountain_car_grid import (
     MountainCarGrid,
@@ -14,7 +15,6 @@ from chapter18.problems.mountain_car_grid import (
     rollout_assigned,
     rollout_mixture,
 )
-from chapter18.data.rollouts import rollout
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +85,10 @@ def test_valley_distribution_covers_the_start_interval(grid):
     support = np.flatnonzero(b)
     centers = grid.centers[support]
     assert np.all(np.abs(centers[:, 1]) < grid.cell_size[1])
-    assert centers[:, 0].min() > -0.6 - grid.cell_size[0] and centers[:, 0].max() < -0.4 + grid.cell_size[0]
+    assert (
+        centers[:, 0].min() > -0.6 - grid.cell_size[0]
+        and centers[:, 0].max() < -0.4 + grid.cell_size[0]
+    )
 
 
 def test_grid_optimal_policy_drives_the_continuous_car(rng):
@@ -98,7 +101,9 @@ def test_grid_optimal_policy_drives_the_continuous_car(rng):
     # the grid's plan is no worse than the expert of Example 18.1 in the real car
     assert on_grid.steps.mean() <= by_expert.steps.mean() + 10
     s0 = np.array([[-0.5, 0.0]])
-    assert rollout(car, expert, s0, 1, 1000, rng, noisy=False).steps[0] == 218  # the facts file's number
+    assert (
+        rollout(car, expert, s0, 1, 1000, rng, noisy=False).steps[0] == 218
+    )  # the facts file's number
     assert rollout(car, act, s0, 1, 1000, rng, noisy=False).steps[0] < 1000
 
 
@@ -141,7 +146,9 @@ def test_grid_act_samples_the_cell_rows(grid, rng):
     states = grid.centers[:50]
     assert np.all(act(states, rng) == 2)
     soft = np.full((grid.n_states, 3), 1.0 / 3)
-    counts = np.bincount(grid_act(grid, soft)(np.repeat(states[:1], 30000, axis=0), rng), minlength=3)
+    counts = np.bincount(
+        grid_act(grid, soft)(np.repeat(states[:1], 30000, axis=0), rng), minlength=3
+    )
     np.testing.assert_allclose(counts / 30000, 1.0 / 3, atol=0.015)
 
 
@@ -161,7 +168,9 @@ def test_rollout_assigned_matches_separate_rollouts_without_noise(rng):
     expert = lambda s, r: mountain_car_expert(s)  # noqa: E731
     coast = lambda s, r: np.ones(len(s), dtype=int)  # noqa: E731
     starts = car.valley_start(rng, 6)
-    both = rollout_assigned(car, [expert, coast], np.array([0, 0, 0, 1, 1, 1]), starts, 300, rng, noisy=False)
+    both = rollout_assigned(
+        car, [expert, coast], np.array([0, 0, 0, 1, 1, 1]), starts, 300, rng, noisy=False
+    )
     alone = rollout(car, expert, starts[:3], 3, 300, rng, noisy=False)
     np.testing.assert_array_equal(both.steps[:3], alone.steps)
     np.testing.assert_allclose(both.states[:3], alone.states)
@@ -182,18 +191,45 @@ def test_bad_input_is_refused(grid, rng):
     with pytest.raises(ValueError, match="table"):
         grid_act(grid, np.ones((grid.n_states, 3)))
     with pytest.raises(ValueError, match="lam"):
-        rollout_mixture(MountainCar(), [lambda s, r: np.ones(len(s), dtype=int)], [0.5], np.zeros((3, 2)), 3, 5, rng)
+        rollout_mixture(
+            MountainCar(),
+            [lambda s, r: np.ones(len(s), dtype=int)],
+            [0.5],
+            np.zeros((3, 2)),
+            3,
+            5,
+            rng,
+        )
     with pytest.raises(ValueError, match="assignment"):
-        rollout_assigned(MountainCar(), [lambda s, r: np.ones(len(s), dtype=int)], np.array([0, 1]),
-                         np.zeros((2, 2)), 5, rng)
+        rollout_assigned(
+            MountainCar(),
+            [lambda s, r: np.ones(len(s), dtype=int)],
+            np.array([0, 1]),
+            np.zeros((2, 2)),
+            5,
+            rng,
+        )
     with pytest.raises(ValueError, match="fill_action"):
-        grid.trajectories(rollout(MountainCar(), lambda s, r: np.ones(len(s), dtype=int),
-                                  np.zeros((1, 2)) - 0.5, 1, 3, rng), fill_action=3)
+        grid.trajectories(
+            rollout(
+                MountainCar(),
+                lambda s, r: np.ones(len(s), dtype=int),
+                np.zeros((1, 2)) - 0.5,
+                1,
+                3,
+                rng,
+            ),
+            fill_action=3,
+        )
 
 
 @settings(max_examples=15, deadline=None)
-@given(n_x=st.integers(2, 8), n_v=st.integers(2, 8), n_sub=st.integers(1, 3),
-       noise=st.sampled_from([0.0, 1e-3, 1e-2]))
+@given(
+    n_x=st.integers(2, 8),
+    n_v=st.integers(2, 8),
+    n_sub=st.integers(1, 3),
+    noise=st.sampled_from([0.0, 1e-3, 1e-2]),
+)
 def test_every_grid_is_an_absorbing_mdp(n_x, n_v, n_sub, noise):
     grid = MountainCarGrid(n_x=n_x, n_v=n_v, n_sub=n_sub, noise_std=noise)
     T = grid.mdp.dense_T()

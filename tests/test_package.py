@@ -27,7 +27,9 @@ def test_every_export_resolves_and_cites_the_book():
             doc = inspect.getdoc(obj) or ""
             if "Book:" not in doc:
                 missing_ref.append(name)
-    assert not missing_ref, f"public names whose docstring gives no 'Book:' reference: {missing_ref}"
+    assert not missing_ref, (
+        f"public names whose docstring gives no 'Book:' reference: {missing_ref}"
+    )
 
 
 def test_dir_lists_the_exports():

@@ -55,8 +55,10 @@ def test_grad_log_pi_matches_finite_differences(policy, rng):
             tp, tm = theta.copy(), theta.copy()
             tp[j] += eps
             tm[j] -= eps
-            fd[j] = (policy.log_probabilities(tp, states[i : i + 1])[0, actions[i]]
-                     - policy.log_probabilities(tm, states[i : i + 1])[0, actions[i]]) / (2 * eps)
+            fd[j] = (
+                policy.log_probabilities(tp, states[i : i + 1])[0, actions[i]]
+                - policy.log_probabilities(tm, states[i : i + 1])[0, actions[i]]
+            ) / (2 * eps)
         np.testing.assert_allclose(grads[i], fd, atol=1e-7)
 
 
@@ -83,7 +85,9 @@ def test_log_likelihood_sums_log_probabilities(policy, rng):
     actions = rng.integers(0, 3, 20)
     theta = rng.normal(size=(3, 7))
     lp = policy.log_probabilities(theta, states)
-    assert policy.log_likelihood(theta, states, actions) == pytest.approx(lp[np.arange(20), actions].sum())
+    assert policy.log_likelihood(theta, states, actions) == pytest.approx(
+        lp[np.arange(20), actions].sum()
+    )
 
 
 def test_binning_indices_and_edges():

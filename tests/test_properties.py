@@ -73,7 +73,9 @@ def test_softmax_policy_gives_distributions_and_zero_mean_scores(seed, n, scale)
     _assert_rows_are_distributions(P)
     np.testing.assert_allclose(np.exp(policy.log_probabilities(theta, s)), P, atol=1e-12)
     # E_{a ~ pi}[grad log pi(a | s)] = 0 for every state (the score has mean zero)
-    mean_score = sum(P[:, b, None, None] * policy.grad_log_pi(theta, np.full(n, b), s) for b in range(3))
+    mean_score = sum(
+        P[:, b, None, None] * policy.grad_log_pi(theta, np.full(n, b), s) for b in range(3)
+    )
     assert mean_score.shape == (n, 3, 7)
     np.testing.assert_allclose(mean_score, 0.0, atol=1e-9)
     a = policy.sample(theta, s, rng)
@@ -98,7 +100,12 @@ def test_tabular_policy_probabilities_sum_to_one_over_actions(seed, S, A, sparsi
 
 
 @FAST
-@given(seed=seeds, n=st.integers(1, 60), bins=st.integers(1, 6), pseudocount=st.sampled_from([0.0, 0.5, 2.0]))
+@given(
+    seed=seeds,
+    n=st.integers(1, 60),
+    bins=st.integers(1, 6),
+    pseudocount=st.sampled_from([0.0, 0.5, 2.0]),
+)
 def test_discrete_conditional_policy_rows_are_distributions(seed, n, bins, pseudocount):
     rng = np.random.default_rng(seed)
     binning = StateBinning((-1.2, -0.07), (0.6, 0.07), (bins, bins))
@@ -131,14 +138,16 @@ def test_smile_mixture_is_the_stated_distribution(seed, k, beta, indexing, n):
     p_e = 1.0 if k == 0 else (1 - beta) ** (k - 1 if indexing == "book" else k)
     w = (1 - beta) ** np.arange(k)
     expected = p_e * np.eye(3)[mountain_car_expert(s)]
-    for wi, th in zip(w / max(w.sum(), 1e-300), thetas):
+    for wi, th in zip(w / max(w.sum(), 1e-300), thetas, strict=False):
         expected = expected + (1 - p_e) * wi * policy.probabilities(th, s)
     np.testing.assert_allclose(P, expected, atol=1e-12)
     a, src = mix.act_with_sources(s, rng)
     assert a.shape == src.shape == (n,) and set(np.unique(src)) <= set(range(-1, k))
     np.testing.assert_array_equal(a[src == -1], mountain_car_expert(s[src == -1]))
     if k:
-        _assert_rows_are_distributions(MixedPolicy.learned(policy, w / w.sum(), thetas).probabilities(s))
+        _assert_rows_are_distributions(
+            MixedPolicy.learned(policy, w / w.sum(), thetas).probabilities(s)
+        )
 
 
 def _random_mdp(rng: np.random.Generator, S: int, A: int, zero_fraction: float = 0.5):
@@ -159,7 +168,9 @@ def test_stationary_soft_policy_rows_are_distributions(seed, S, A, gamma):
     V, Q, pi = DiscreteMDP(T, 4 * R, gamma).soft_value_iteration()
     assert V.shape == (S,) and Q.shape == (S, A) and pi.shape == (S, A)
     _assert_rows_are_distributions(pi, atol=1e-10)
-    np.testing.assert_allclose(V, np.log(np.exp(Q).sum(axis=1)), atol=1e-9)  # soft Bellman: V = logsumexp Q
+    np.testing.assert_allclose(
+        V, np.log(np.exp(Q).sum(axis=1)), atol=1e-9
+    )  # soft Bellman: V = logsumexp Q
 
 
 # --------------------------------------------------------------------------- dense vs sparse
@@ -174,7 +185,8 @@ def test_dense_and_sparse_transitions_give_the_same_dynamic_programs(seed, S, A,
     assert sparse.is_sparse and not dense.is_sparse
 
     def same(x, y):
-        for u, v in zip(x if isinstance(x, tuple) else (x,), y if isinstance(y, tuple) else (y,)):
+        xs, ys = (x if isinstance(x, tuple) else (x,)), (y if isinstance(y, tuple) else (y,))
+        for u, v in zip(xs, ys, strict=True):
             u = u.toarray() if sp.issparse(u) else u
             v = v.toarray() if sp.issparse(v) else v
             np.testing.assert_allclose(u, v, atol=1e-10, rtol=1e-10)
@@ -227,8 +239,12 @@ def test_gymnasium_mountain_car_adapter_keeps_states_in_bounds(seed, steps):
     rng = np.random.default_rng(seed)
     problem = _gym("MountainCar-v0")
     model = problem._model
-    s = np.column_stack([rng.uniform(model.min_position, model.max_position, 50),
-                         rng.uniform(-model.max_speed, model.max_speed, 50)])
+    s = np.column_stack(
+        [
+            rng.uniform(model.min_position, model.max_position, 50),
+            rng.uniform(-model.max_speed, model.max_speed, 50),
+        ]
+    )
     for _ in range(steps):
         nxt = problem.transition(s, rng.integers(0, 3, len(s)), rng)
         assert nxt.shape == s.shape
@@ -270,14 +286,20 @@ def test_rollout_shapes_and_bookkeeping(seed, m, d, noisy):
     car = MountainCar()
     starts = np.concatenate([_states(rng, m)[: m - 1], [[0.6, 0.0]]])  # the last starts at the goal
     tau = rollout(car, lambda s, g: g.integers(0, 3, len(s)), starts, m, d, rng, noisy=noisy)
-    assert tau.states.shape == (m, d + 1, 2) and tau.actions.shape == tau.active.shape == tau.rewards.shape == (m, d)
+    assert tau.states.shape == (
+        m,
+        d + 1,
+        2,
+    ) and tau.actions.shape == tau.active.shape == tau.rewards.shape == (m, d)
     np.testing.assert_array_equal(tau.actions == -1, ~tau.active)
     assert np.all(np.diff(tau.active.astype(int), axis=1) <= 0)  # once ended, a rollout stays ended
     np.testing.assert_array_equal(tau.rewards, np.where(tau.active, -1.0, 0.0))
     assert np.all(tau.steps <= d) and tau.reached_goal[-1] and tau.steps[-1] == 0
     for i in range(m):  # after the end the state repeats
         end = tau.steps[i]
-        np.testing.assert_array_equal(tau.states[i, end:], np.broadcast_to(tau.states[i, end], (d + 1 - end, 2)))
+        np.testing.assert_array_equal(
+            tau.states[i, end:], np.broadcast_to(tau.states[i, end], (d + 1 - end, 2))
+        )
     assert tau.visited_states().shape == (int(tau.active.sum()), 2)
     assert tau.taken_actions().shape == (int(tau.active.sum()),)
     assert car.in_bounds(tau.states.reshape(-1, 2)).all()
@@ -289,7 +311,7 @@ def _frozen_copies(*arrays):
 
 
 def _assert_unchanged(arrays, copies):
-    for a, c in zip(arrays, copies):
+    for a, c in zip(arrays, copies, strict=False):
         np.testing.assert_array_equal(a, c)
 
 
@@ -312,8 +334,16 @@ def test_behavioral_cloning_and_cost_sensitive_leave_inputs_alone(seed, n, k_max
 @cache
 def _interactive():
     car, policy = c18.MountainCar(), _policy()
-    fields = dict(problem=car, bc=BehavioralCloning(0.1, 2, policy.grad_log_pi), k_max=2, m=2, d=30,
-                  b=car.valley_start, expert=mountain_car_expert, policy=policy)
+    fields = dict(
+        problem=car,
+        bc=BehavioralCloning(0.1, 2, policy.grad_log_pi),
+        k_max=2,
+        m=2,
+        d=30,
+        b=car.valley_start,
+        expert=mountain_car_expert,
+        policy=policy,
+    )
     return c18.DataSetAggregation(**fields), c18.SMILe(beta=0.3, **fields)
 
 
@@ -355,8 +385,17 @@ def _hex_maxent():
     F = world.tile_features()
     tab = TabularPolicy(world.n_states, world.n_actions)
     beta = lambda s, a: F[np.asarray(s)]  # noqa: E731
-    irl = MaximumEntropyIRL(world, None, 6, tab, tab.probability, lambda phi, s, a: F[np.asarray(s)],
-                            DynamicProgrammingRL(world, beta, soft=True), 0.05, 2)
+    irl = MaximumEntropyIRL(
+        world,
+        None,
+        6,
+        tab,
+        tab.probability,
+        lambda phi, s, a: F[np.asarray(s)],
+        DynamicProgrammingRL(world, beta, soft=True),
+        0.05,
+        2,
+    )
     return world, tab, irl
 
 
@@ -400,8 +439,12 @@ def test_max_margin_programs_satisfy_their_constraints_and_leave_inputs_alone(se
 
 # ------------------------------------------------------- the network policy, trajectories of D
 @FAST
-@given(seed=seeds, n=st.integers(1, 30), hidden=st.sampled_from([(), (4,), (6, 3)]),
-       scale=st.sampled_from([1e-3, 1.0, 1e3]))
+@given(
+    seed=seeds,
+    n=st.integers(1, 30),
+    hidden=st.sampled_from([(), (4,), (6, 3)]),
+    scale=st.sampled_from([1e-3, 1.0, 1e3]),
+)
 def test_mlp_policy_gives_distributions_and_zero_mean_scores(seed, n, hidden, scale):
     from chapter18.policies.mlp import MLPPolicy
 
@@ -422,6 +465,6 @@ def test_trajectories_partition_D_and_keep_the_order(seed, n, k):
     D = c18.Demonstrations(rng.normal(size=(n, 2)), rng.integers(0, 3, n), 3, episode)
     parts = D.trajectories()
     assert len(parts) == np.unique(episode).size and sum(len(a) for _, a in parts) == n
-    for (S, A), e in zip(parts, np.unique(episode)):
+    for (S, A), e in zip(parts, np.unique(episode), strict=False):
         np.testing.assert_array_equal(S, D.states[episode == e])
         np.testing.assert_array_equal(A, D.actions[episode == e])

@@ -17,8 +17,11 @@ def test_readme_opens_with_the_two_commands():
 
 
 def test_gallery_and_index_are_current():
-    out = subprocess.run([sys.executable, str(ROOT / "tests" / "tools" / "readme.py"), "--check"],
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "tests" / "tools" / "readme.py"), "--check"],
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stdout + out.stderr
 
 

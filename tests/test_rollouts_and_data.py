@@ -11,7 +11,6 @@ import pytest
 from chapter18 import (
     Demonstrations,
     DiscreteBayesianNetwork,
-    MountainCar,
     demonstration_arrays,
     mountain_car_expert,
     rollout,
@@ -121,7 +120,9 @@ def test_bad_episodes():
     ]:
         with pytest.raises(error, match="^" + re.escape(message)):
             Demonstrations(np.zeros((2, 2)), [0, 1], 3, bad)
-    np.testing.assert_array_equal(Demonstrations(np.zeros((2, 2)), [0, 1], 3, [1.0, 3.0]).episode, [1, 3])
+    np.testing.assert_array_equal(
+        Demonstrations(np.zeros((2, 2)), [0, 1], 3, [1.0, 3.0]).episode, [1, 3]
+    )
 
 
 def test_bad_demonstrations():
@@ -146,25 +147,34 @@ def network():
 
 
 def test_fit_equals_counts(network, rng):
-    data = np.stack([rng.integers(0, 2, 400), rng.integers(0, 3, 400), rng.integers(0, 2, 400)], axis=1)
+    data = np.stack(
+        [rng.integers(0, 2, 400), rng.integers(0, 3, 400), rng.integers(0, 2, 400)], axis=1
+    )
     fitted = network.fit(data)
     for i, j in itertools.product(range(2), range(3)):
         rows = data[(data[:, 0] == i) & (data[:, 1] == j)]
-        np.testing.assert_allclose(fitted.cpts["a"][i, j], np.bincount(rows[:, 2], minlength=2) / len(rows))
+        np.testing.assert_allclose(
+            fitted.cpts["a"][i, j], np.bincount(rows[:, 2], minlength=2) / len(rows)
+        )
     np.testing.assert_allclose(fitted.cpts["s2"], np.bincount(data[:, 1], minlength=3) / 400)
     assert network.n_parameters() == 1 + 2 + 6
 
 
 def test_inference_equals_brute_force(rng):
-    net = DiscreteBayesianNetwork(("s1", "s2", "s3", "a1", "a2"), (2, 2, 3, 2, 3),
-                                  {"a1": ("s1", "s2"), "a2": ("s1", "s2", "s3")})
+    net = DiscreteBayesianNetwork(
+        ("s1", "s2", "s3", "a1", "a2"),
+        (2, 2, 3, 2, 3),
+        {"a1": ("s1", "s2"), "a2": ("s1", "s2", "s3")},
+    )
     fitted = net.fit(np.stack([rng.integers(0, c, 300) for c in (2, 2, 3, 2, 3)], axis=1))
     cp = fitted.cpts
     # P(a2 | s1 = 1, s2 = 0) with s3 unobserved, by summing the product of CPTs by hand
     want = np.zeros(3)
     for s3 in range(3):
         for a1 in range(2):
-            want += cp["s1"][1] * cp["s2"][0] * cp["s3"][s3] * cp["a1"][1, 0, a1] * cp["a2"][1, 0, s3]
+            want += (
+                cp["s1"][1] * cp["s2"][0] * cp["s3"][s3] * cp["a1"][1, 0, a1] * cp["a2"][1, 0, s3]
+            )
     want /= want.sum()
     np.testing.assert_allclose(fitted.conditional(["a2"], {"s1": 1, "s2": 0}), want)
     joint = fitted.conditional(["a1", "a2"], {"s1": 0, "s2": 1, "s3": 2})
@@ -173,11 +183,16 @@ def test_inference_equals_brute_force(rng):
 
 
 def test_ancestral_sampling_frequencies(network, rng):
-    cpts = {"s1": np.array([0.3, 0.7]), "s2": np.array([0.2, 0.3, 0.5]),
-            "a": np.tile([0.9, 0.1], (2, 3, 1))}
+    cpts = {
+        "s1": np.array([0.3, 0.7]),
+        "s2": np.array([0.2, 0.3, 0.5]),
+        "a": np.tile([0.9, 0.1], (2, 3, 1)),
+    }
     net = DiscreteBayesianNetwork(network.names, network.cardinalities, network.parents, cpts)
     x = net.sample(rng, 20000)
-    np.testing.assert_allclose(np.bincount(x[:, 1], minlength=3) / 20000, [0.2, 0.3, 0.5], atol=0.015)
+    np.testing.assert_allclose(
+        np.bincount(x[:, 1], minlength=3) / 20000, [0.2, 0.3, 0.5], atol=0.015
+    )
     np.testing.assert_allclose((x[:, 2] == 0).mean(), 0.9, atol=0.01)
 
 

@@ -19,8 +19,15 @@ sys.path.insert(0, str(ROOT / "tests" / "tools"))
 from notebooks import saved_figures  # noqa: E402
 
 # The chapter's own figures and examples that the mission names: each must be saved by a notebook.
-REQUIRED = {"example-18.1", "example-18.3", "example-18.4", "figure-18.1", "figure-18.2",
-            "figure-18.3", "exercise-18.5"}
+REQUIRED = {
+    "example-18.1",
+    "example-18.3",
+    "example-18.4",
+    "figure-18.1",
+    "figure-18.2",
+    "figure-18.3",
+    "exercise-18.5",
+}
 
 
 def _figure(y):
@@ -60,13 +67,19 @@ def test_bytes_are_deterministic_and_undated():
 
 def test_every_committed_figure_is_saved_by_one_notebook():
     saved = saved_figures((ROOT / "notebooks").glob("*.ipynb"))
-    files = {p.stem for p in (ROOT / "figures").glob("*.svg")} | {p.stem for p in (ROOT / "figures").glob("*.png")}
+    files = {p.stem for p in (ROOT / "figures").glob("*.svg")} | {
+        p.stem for p in (ROOT / "figures").glob("*.png")
+    }
     for label, (_, caption) in saved.items():
         assert LABEL_PATTERN.match(label), label
         assert caption, label
     assert REQUIRED <= set(saved), sorted(REQUIRED - set(saved))
-    assert files == set(saved), {"not saved by a notebook": sorted(files - set(saved)),
-                                 "saved but not committed": sorted(set(saved) - files)}
+    assert files == set(saved), {
+        "not saved by a notebook": sorted(files - set(saved)),
+        "saved but not committed": sorted(set(saved) - files),
+    }
     for label in saved:
         for fmt in ("svg", "png"):
-            assert (ROOT / "figures" / f"{label}.{fmt}").is_file(), f"{label}.{fmt}: run `make figures`"
+            assert (ROOT / "figures" / f"{label}.{fmt}").is_file(), (
+                f"{label}.{fmt}: run `make figures`"
+            )

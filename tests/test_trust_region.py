@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from chapter18 import SoftmaxPolicy
-from chapter18.policies.softmax import softmax
 from chapter18.algorithms.trust_region import (
     TrustRegionUpdate,
     categorical_entropy,
     categorical_kl,
     conjugate_gradient,
 )
+from chapter18.policies.softmax import softmax
 
 
 def _linear(s):
@@ -71,8 +71,12 @@ def test_fisher_matrix_is_the_hessian_of_the_mean_kl(rng):
     for i in range(p):
         for j in range(p):
             ei, ej = np.eye(p)[i] * h, np.eye(p)[j] * h
-            H[i, j] = (mean_kl(t0 + ei + ej) - mean_kl(t0 + ei - ej) - mean_kl(t0 - ei + ej)
-                       + mean_kl(t0 - ei - ej)) / (4 * h * h)
+            H[i, j] = (
+                mean_kl(t0 + ei + ej)
+                - mean_kl(t0 + ei - ej)
+                - mean_kl(t0 - ei + ej)
+                + mean_kl(t0 - ei - ej)
+            ) / (4 * h * h)
     assert np.allclose(F, H, atol=1e-5)
 
 
@@ -85,11 +89,20 @@ def test_cg_natural_gradient_equals_explicit_fisher_solve(rng):
     assert np.allclose(x, x_explicit, rtol=1e-6, atol=1e-8)
     # and g is the surrogate's gradient at theta' = theta (finite differences)
     h = 1e-6
-    fd = np.array([
-        (surrogate_by_hand(policy, theta, theta + h * e.reshape(theta.shape), states, actions, adv)
-         - surrogate_by_hand(policy, theta, theta - h * e.reshape(theta.shape), states, actions, adv)) / (2 * h)
-        for e in np.eye(theta.size)
-    ])
+    fd = np.array(
+        [
+            (
+                surrogate_by_hand(
+                    policy, theta, theta + h * e.reshape(theta.shape), states, actions, adv
+                )
+                - surrogate_by_hand(
+                    policy, theta, theta - h * e.reshape(theta.shape), states, actions, adv
+                )
+            )
+            / (2 * h)
+            for e in np.eye(theta.size)
+        ]
+    )
     assert np.allclose(g, fd, atol=1e-7)
 
 
@@ -98,11 +111,20 @@ def test_entropy_term_gradient_matches_finite_differences(rng):
     lam = 0.7
     g, _ = TrustRegionUpdate().natural_gradient(policy, theta, states, actions, adv, lam=lam)
     h = 1e-6
-    fd = np.array([
-        (surrogate_by_hand(policy, theta, theta + h * e.reshape(theta.shape), states, actions, adv, lam)
-         - surrogate_by_hand(policy, theta, theta - h * e.reshape(theta.shape), states, actions, adv, lam)) / (2 * h)
-        for e in np.eye(theta.size)
-    ])
+    fd = np.array(
+        [
+            (
+                surrogate_by_hand(
+                    policy, theta, theta + h * e.reshape(theta.shape), states, actions, adv, lam
+                )
+                - surrogate_by_hand(
+                    policy, theta, theta - h * e.reshape(theta.shape), states, actions, adv, lam
+                )
+            )
+            / (2 * h)
+            for e in np.eye(theta.size)
+        ]
+    )
     assert np.allclose(g, fd, atol=1e-7)
 
 
@@ -115,7 +137,9 @@ def test_step_respects_kl_bound_and_never_decreases_surrogate(epsilon, seed):
     tr = TrustRegionUpdate(epsilon=epsilon)
     step = tr.update(policy, theta, states, actions, adv)
     assert np.array_equal(theta, theta_before)  # not mutated
-    kl = categorical_kl(policy.probabilities(theta, states), policy.probabilities(step.theta, states)).mean()
+    kl = categorical_kl(
+        policy.probabilities(theta, states), policy.probabilities(step.theta, states)
+    ).mean()
     assert kl <= epsilon * (1 + 1e-12)
     assert step.kl == pytest.approx(kl)
     before = surrogate_by_hand(policy, theta, theta, states, actions, adv)
@@ -142,7 +166,9 @@ def test_full_step_lands_on_the_bound_for_small_epsilon(rng):
     tr = TrustRegionUpdate(epsilon=eps, cg_iterations=30, damping=0.0)
     g, x = tr.natural_gradient(policy, theta, states, actions, adv)
     full = theta + (np.sqrt(2 * eps / (g @ x)) * x).reshape(theta.shape)
-    kl = categorical_kl(policy.probabilities(theta, states), policy.probabilities(full, states)).mean()
+    kl = categorical_kl(
+        policy.probabilities(theta, states), policy.probabilities(full, states)
+    ).mean()
     assert kl == pytest.approx(eps, rel=0.05)
     step = tr.update(policy, theta, states, actions, adv)
     assert step.accepted and step.kl <= eps
@@ -158,7 +184,9 @@ def test_zero_advantages_give_no_step(rng):
 
 def test_entropy_bonus_alone_raises_entropy(rng):
     policy, theta, states, actions, _ = small_problem(rng, scale=2.0)
-    step = TrustRegionUpdate(epsilon=0.05).update(policy, theta, states, actions, np.zeros(len(actions)), lam=1.0)
+    step = TrustRegionUpdate(epsilon=0.05).update(
+        policy, theta, states, actions, np.zeros(len(actions)), lam=1.0
+    )
     H = lambda t: categorical_entropy(policy.probabilities(t, states)).mean()  # noqa: E731
     assert step.accepted and H(step.theta) > H(theta)
 
@@ -224,7 +252,12 @@ def test_softmax_fast_path_gives_the_generic_path_numbers(rng, lam):
     # SoftmaxPolicy's features are computed once per update; the numbers must not change.
     policy, theta, states, actions, adv = small_problem(rng, scale=1.5)
     tr = TrustRegionUpdate(epsilon=0.05)
-    fast, generic = tr.update(policy, theta, states, actions, adv, lam), tr.update(_Wrapped(policy), theta, states, actions, adv, lam)
+    fast, generic = (
+        tr.update(policy, theta, states, actions, adv, lam),
+        tr.update(_Wrapped(policy), theta, states, actions, adv, lam),
+    )
     assert np.array_equal(fast.theta, generic.theta) and fast.backtracks == generic.backtracks
     assert fast.kl == generic.kl and fast.surrogate_after == generic.surrogate_after
-    assert np.array_equal(tr.fisher_matrix(policy, theta, states), tr.fisher_matrix(_Wrapped(policy), theta, states))
+    assert np.array_equal(
+        tr.fisher_matrix(policy, theta, states), tr.fisher_matrix(_Wrapped(policy), theta, states)
+    )

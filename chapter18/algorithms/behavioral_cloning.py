@@ -16,10 +16,8 @@ from chapter18._validation import (
     check_positive_int,
 )
 from chapter18.data.demonstrations import demonstration_arrays
-from chapter18.problems.mountain_car import ACCELERATIONS
 
-__all__ = ["BCIteration", "BehavioralCloning", "CostSensitiveClassification", "mean_gradient",
-           "mountain_car_cost"]
+__all__ = ["BCIteration", "BehavioralCloning", "CostSensitiveClassification", "mean_gradient"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,15 +70,6 @@ class BehavioralCloning:
     def optimize(self, D, theta) -> np.ndarray:
         """theta after k_max steps; D and theta are left unchanged. Book: Algorithm 18.1."""
         return deque(self.iterates(D, theta), maxlen=1)[0].theta
-
-
-def mountain_car_cost() -> np.ndarray:
-    """C[a_true, a_pred] = |a_true - a_pred| over the accelerations -1, 0, +1, shape (3, 3).
-
-    Book: Exercise 18.2 prints C = -|a_true - a_pred|; a cost to be minimized that penalizes
-    greater deviations needs the plus sign.
-    """
-    return np.abs(ACCELERATIONS[:, None] - ACCELERATIONS[None, :])
 
 
 @dataclass(frozen=True)

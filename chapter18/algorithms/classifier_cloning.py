@@ -23,14 +23,12 @@ __all__ = ["ClassifierCloning"]
 @dataclass(frozen=True, eq=False)
 class ClassifierCloning:
     """Fit ``estimator`` (an unfitted classifier) to the pairs (f(s), a) of D; theta is the fit.
-
     ``features``: f(s), (n, state_dim) -> (n, k), or None for the states themselves.
     ``optimize`` never refits theta in place: it fits a copy, warm-started from theta where the
     estimator has ``warm_start`` and is not an ensemble (ensembles would add trees, not refit).
     A D showing one action only gives the constant policy (a ``DummyClassifier``).
     Book: Section 18.1 (behavioral cloning as classification; any classifier with class
-    probabilities is a policy pi_theta(a | s)).
-    """
+    probabilities is a policy pi_theta(a | s))."""
 
     estimator: object  # an unfitted classifier with fit(X, y) and predict_proba(X)
     features: Callable | None = None  # f(s); None: the states as they are
@@ -38,10 +36,12 @@ class ClassifierCloning:
 
     def __post_init__(self) -> None:
         if not all(callable(getattr(self.estimator, f, None)) for f in ("fit", "predict_proba")):
-            raise TypeError("estimator must be a classifier with fit and predict_proba (e.g. sklearn.linear_model."
-                            f"LogisticRegression()), got {type(self.estimator).__name__}")
+            raise TypeError("estimator must be a classifier with fit and predict_proba (e.g. "
+                            "sklearn.linear_model.LogisticRegression()), got "
+                            f"{type(self.estimator).__name__}")
         if self.features is not None and not callable(self.features):
-            raise TypeError(f"features must be callable f(states) or None, got {type(self.features).__name__}")
+            raise TypeError("features must be callable f(states) or None, got "
+                            f"{type(self.features).__name__}")
         check_positive_int("n_actions", self.n_actions)
 
     def inputs(self, states) -> np.ndarray:
@@ -50,7 +50,7 @@ class ClassifierCloning:
         return s if self.features is None else np.asarray(self.features(s), dtype=float)
 
     def check_theta(self, theta, name: str = "theta"):
-        """theta must be a classifier (fitted or not); returned as it is. Book: theta, Section 18.1."""
+        """theta must be a classifier (fitted or not); returned as is. Book: theta, Section 18.1."""
         if not callable(getattr(theta, "predict_proba", None)):
             raise TypeError(f"{name} must be a classifier from initial_theta() or optimize(), "
                             f"got {type(theta).__name__}")
@@ -64,16 +64,14 @@ class ClassifierCloning:
 
     def optimize(self, D, theta):
         """Return a classifier fitted to D (a new object; D and theta are left unchanged).
-
-        Book: Algorithm 18.1's ``optimize(M, D, θ)``, with the classifier's own fit for the loop.
-        """
+        Book: Algorithm 18.1's ``optimize(M, D, θ)``, with the classifier's own fit for the loop."""
         from sklearn.base import clone
         from sklearn.dummy import DummyClassifier
 
         states, actions = demonstration_arrays(D, "D")
         actions = check_actions("D: actions", actions, self.n_actions, states.shape[0])
         params = getattr(self.check_theta(theta), "get_params", dict)()
-        if np.unique(actions).size == 1:  # one action seen: the constant policy (most classifiers refuse)
+        if np.unique(actions).size == 1:  # one action seen: constant (most classifiers refuse)
             fit = DummyClassifier(strategy="prior")
         elif hasattr(theta, "classes_") and "warm_start" in params and "n_estimators" not in params:
             fit = copy.deepcopy(theta).set_params(warm_start=True)
@@ -83,8 +81,7 @@ class ClassifierCloning:
 
     def probabilities(self, theta, states) -> np.ndarray:
         """pi_theta(. | s), (n, n_actions): the classifier's probabilities, 0 for actions the data
-        never showed; uniform while theta is unfitted. Book: pi_theta(a | s) of Section 18.1.
-        """
+        never showed; uniform while theta is unfitted. Book: pi_theta(a | s) of Section 18.1."""
         X, theta = self.inputs(states), self.check_theta(theta)
         if not hasattr(theta, "classes_"):
             return np.full((X.shape[0], self.n_actions), 1.0 / self.n_actions)

@@ -47,8 +47,7 @@ class DAggerIteration:
     """What iteration k did (k = 1: the first fit, no rollouts): the policy of iteration k - 1
     (mixed with the expert with probability ``beta``) drove the ``rollouts``, ``sources`` (m, d)
     says who acted (-1 expert, 0 learner, -2 none), their states were labelled and appended,
-    giving ``D``, and ``theta`` was fitted to it. Book: one pass of Algorithm 18.2's loop.
-    """
+    giving ``D``, and ``theta`` was fitted to it. Book: one pass of Algorithm 18.2's loop."""
 
     k: int  # iteration, 1..k_max
     theta: np.ndarray = field(repr=False)  # the policy after this iteration's BC fit
@@ -57,9 +56,7 @@ class DAggerIteration:
     sources: np.ndarray | None = field(default=None, repr=False)  # who acted, (m, d)
     beta: float = 0.0  # probability that the expert acted in the rollouts
 
-    @property
-    def n_D(self) -> int:  # |D| after this iteration
-        return len(self.D)
+    n_D = property(lambda self: len(self.D))  # |D| after this iteration
 
     @property
     def expert_fraction(self) -> float:  # the share of the actions the expert chose (0: the book)
@@ -74,8 +71,7 @@ class DataSetAggregation:
     ``bc.optimize(D, theta)``; ``beta`` (a probability or a schedule k -> beta_k) is the paper's
     mixing, 0 as in the book. Book: Algorithm 18.2; the m rollouts advance as one batch, labelled
     afterwards. Departure: a rollout stops at the absorbing goal, where the book's loop would push
-    d - t more copies of the goal state (weighting BC toward its label); they are left out.
-    """
+    d - t more copies of the goal state (weighting BC toward its label); they are left out."""
 
     problem: object  # problem with unknown reward function
     bc: object  # behavioral cloning struct

@@ -27,8 +27,7 @@ def steps_to_goal(tau: Trajectories) -> float:
 
 def expert_agreement(probabilities, labels) -> float:
     """Mean of pi(a_E(s) | s) over states, from the policy's ``probabilities`` (n, A) there and
-    the expert's ``labels`` (n,). Book: Example 18.3's "the agent learns to mimic the expert".
-    """
+    the expert's ``labels`` (n,). Book: Example 18.3's "the agent learns to mimic the expert"."""
     P = check_array("probabilities", probabilities, ndim=2, nonempty=True)
     a = np.asarray(labels)
     if a.shape != (P.shape[0],) or not np.issubdtype(a.dtype, np.integer):

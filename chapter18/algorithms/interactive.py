@@ -45,8 +45,7 @@ def check_interactive_fields(alg) -> None:
 
 def rollout_with_sources(problem, pi, b, m: int, d: int, rng: np.random.Generator):
     """m noisy rollouts of depth d under the ``MixedPolicy`` pi: the ``Trajectories`` and who acted,
-    (m, d) (-1 expert, i component i, -2 no action). Book: the rollouts of Algorithms 18.2, 18.3.
-    """
+    (m, d) (-1 expert, i component i, -2 no action). Book: the rollouts of Algorithms 18.2, 18.3."""
     calls: list[np.ndarray] = []
 
     def act(states, rng_):

@@ -4,17 +4,15 @@ P_phi(tau) = exp(R_phi(tau)) / Z(phi) (Eqs. 18.8 to 18.10) is fitted by gradient
 f(phi) = sum_{tau in D} R_phi(tau) - |D| log Z(phi) (Eq. 18.13); the gradient (Eq. 18.16) is a
 sum over states of a discounted visitation times the policy (Eq. 18.17; visitation: Eq. 18.18).
 
-``MaximumEntropyIRL`` is Algorithm 18.6, with two RL steps. Stationary (the book's): the
-infinite-horizon soft-optimal policy; the update is then a feature-matching direction (its zero
-is the feature match), not the exact gradient of a likelihood. ``finite_horizon=True``: soft value
-iteration of depth d (time-indexed); the update is then exactly the gradient of ``objective``
-(Eq. 18.13 with log Z = E_{s~b} V_1(s)), on stochastic dynamics too. That objective is the causal
-log likelihood when the dynamics are deterministic and b is D's start distribution; otherwise
-``causal_log_likelihood_gradient`` adds the term by which they differ (mean zero over the
-dynamics). Each trajectory of D counts over its own length (D may be ragged).
-
-``enumerate_trajectories`` lists every trajectory of a tiny deterministic MDP, so that the
-Section 18.5 notebook and the tests can check Eqs. 18.8 to 18.16 by brute force.
+``MaximumEntropyIRL`` is Algorithm 18.6 with two RL steps. Stationary (the book's): the
+infinite-horizon soft-optimal policy; the update is a feature-matching direction (zero at the
+feature match), not a likelihood's exact gradient. ``finite_horizon=True``: soft value iteration
+of depth d (time-indexed); the update is exactly the gradient of ``objective`` (Eq. 18.13 with
+log Z = E_{s~b} V_1(s)), stochastic dynamics too. That objective is the causal log likelihood for
+deterministic dynamics with b D's start distribution; else ``causal_log_likelihood_gradient``
+adds the difference (mean zero over the dynamics). Each trajectory counts over its own length.
+``enumerate_trajectories`` lists every trajectory of a tiny deterministic MDP, to check
+Eqs. 18.8 to 18.16 by brute force (the Section 18.5 notebook, the tests).
 """
 
 from __future__ import annotations
@@ -45,18 +43,14 @@ __all__ = ["MaxEntIteration", "MaximumEntropyIRL", "PaddedTrajectories", "enumer
 
 @dataclass(frozen=True)
 class PaddedTrajectories:
-    """D in the form the algorithm uses: states and actions (m, L) padded, ``lengths`` (m,).
-
-    Step t of trajectory i is real when t < lengths[i]. Book: the data set D of Algorithm 18.6.
-    """
+    """D as the algorithm uses it: states and actions (m, L) padded, ``lengths`` (m,); step t of
+    trajectory i is real when t < lengths[i]. Book: the data set D of Algorithm 18.6."""
 
     states: np.ndarray
     actions: np.ndarray
     lengths: np.ndarray
 
-    @property
-    def mask(self) -> np.ndarray:
-        return np.arange(self.states.shape[1]) < self.lengths[:, None]
+    mask = property(lambda self: np.arange(self.states.shape[1]) < self.lengths[:, None])
 
 
 def _padded(D, S: int, A: int, d_max: int | None) -> PaddedTrajectories:
@@ -115,13 +109,11 @@ class MaxEntIteration:
 
 @dataclass(frozen=True)
 class MaximumEntropyIRL:
-    """Maximum entropy IRL by gradient ascent on the likelihood of the demonstrations.
-
-    ``pi``, ``P_pi``: e.g. a ``TabularPolicy`` and its ``probability``; ``grad_R(phi, states,
-    actions)`` -> (n, k); ``RL(phi, pi, theta)``: e.g. ``DynamicProgrammingRL(problem, beta,
-    soft=True)``, with ``horizon=d`` for ``finite_horizon=True`` (theta is then time-indexed and
-    P_pi is called on each theta[t]).
-    Book: Algorithm 18.6, vectorized (P_pi and grad_R called once on all pairs).
+    """Maximum entropy IRL by gradient ascent on the likelihood of the demonstrations. ``pi``,
+    ``P_pi``: e.g. a ``TabularPolicy`` and its ``probability``; ``grad_R(phi, states, actions)`` ->
+    (n, k); ``RL(phi, pi, theta)``: e.g. ``DynamicProgrammingRL(problem, beta, soft=True)``, with
+    ``horizon=d`` for ``finite_horizon=True`` (theta is then time-indexed and P_pi is called on each
+    theta[t]). Book: Algorithm 18.6, vectorized (P_pi and grad_R called once on all pairs).
     Departures: each trajectory's model term runs over its own length; ``rescale_visitation``
     (default) multiplies the book's normalized b back by its mass (Eq. 18.17 with Eq. 18.18's b;
     False: the book's code, whose update does not vanish at the feature match); ``l2`` > 0 adds a
@@ -155,16 +147,12 @@ class MaximumEntropyIRL:
         object.__setattr__(self, "_s_all", np.repeat(np.arange(S), A))
         object.__setattr__(self, "_a_all", np.tile(np.arange(A), S))
 
-    @property
-    def initial_distribution(self) -> np.ndarray:
-        return self.problem.b if self.b is None else self.b
+    initial_distribution = property(lambda self: self.problem.b if self.b is None else self.b)
 
     def trajectories(self, D) -> PaddedTrajectories:
-        """D checked and padded (pass the result to the other methods to skip re-checking).
-
-        D: ``DiscreteTrajectories``, a pair (states (m, L) or (m, L+1), actions (m, L)), or a
-        list of trajectories of (s, a) pairs of any lengths. Book: the D of Algorithm 18.6.
-        """
+        """D checked and padded (pass the result on to skip re-checking): ``DiscreteTrajectories``,
+        a pair (states (m, L) or (m, L+1), actions (m, L)), or a list of trajectories of (s, a)
+        pairs of any lengths. Book: the D of Algorithm 18.6."""
         S, A = self.problem.n_states, self.problem.n_actions
         return _padded(D, S, A, self.d if self.finite_horizon else None)
 
@@ -197,11 +185,10 @@ class MaximumEntropyIRL:
         return G.reshape(S, A, -1)
 
     def discounted_state_visitations(self, theta) -> np.ndarray:
-        """The book's b: b_1 = b, b_{k+1}(s') = gamma sum_{s,a} b_k(s) P_pi(a|s) T(s'|s, a) for
-        k < d, then the mean over the d steps normalized to sum 1, shape (S,).
-
-        The printed Eq. 18.18 swaps s and s'; this is the recursion the book's code computes.
-        Book: Algorithm 18.6, ``discounted_state_visitations`` (Eq. 18.18), vectorized."""
+        """The book's b: b_1 = b, b_{k+1}(s') = gamma sum_{s,a} b_k(s) P_pi(a|s) T(s'|s, a) for k <
+        d, then the mean over the d steps normalized to sum 1, shape (S,). The printed Eq. 18.18
+        swaps s and s'; this is the recursion the book's code computes. Book: Algorithm 18.6,
+        ``discounted_state_visitations`` (Eq. 18.18), vectorized."""
         P = self.policy_table(theta)
         g = self.problem.gamma
         mean = forward(self.problem.transition_matrix_t, P, self.initial_distribution,
@@ -238,13 +225,11 @@ class MaximumEntropyIRL:
         return (self.problem.gamma ** np.nonzero(mask)[1]) @ G
 
     def gradient(self, D, phi, theta) -> np.ndarray:
-        """The update of Algorithm 18.6 at phi for the policy theta, shape (k,).
-
-        sum_{tau in D} grad R_phi(tau) minus, for each tau, the expectation of its discounted
-        grad_R over its own length under theta from b (Eq. 18.17 with Eq. 18.18's b), minus
-        l2 phi. ``rescale_visitation=False``: the book's code, |D| sum_s b(s) sum_a P_pi grad_R
-        with the normalized b. Book: Eq. 18.17 / Algorithm 18.6.
-        """
+        """The update of Algorithm 18.6 at phi for the policy theta, shape (k,): sum_{tau in D} grad
+        R_phi(tau) minus, for each tau, the expectation of its discounted grad_R over its own length
+        under theta from b (Eq. 18.17 with Eq. 18.18's b), minus l2 phi.
+        ``rescale_visitation=False``: the book's code, |D| sum_s b(s) sum_a P_pi grad_R with the
+        normalized b. Book: Eq. 18.17 / Algorithm 18.6."""
         D = self.trajectories(D)
         phi = check_array("phi", phi, ndim=1, nonempty=True)
         P, G = self.policy_table(theta), self.reward_gradients(phi)
@@ -256,8 +241,7 @@ class MaximumEntropyIRL:
         return self.expert_terms(D, phi) - model - self.l2 * phi
 
     def objective(self, D, phi, theta) -> float:
-        """Eq. 18.13 for a linear reward with log Z as the start's soft value, minus the prior.
-
+        """Eq. 18.13 for a linear reward with log Z as the start's soft value, minus the prior:
         sum_{tau in D} R_phi(tau) - sum_tau E_{s~b} V_1(s) - l2/2 ||phi||^2, with V_1 the
         expected discounted R_phi - log pi over tau's length (the soft value when theta is
         soft-optimal for phi). With ``finite_horizon=True`` ``gradient`` is its exact gradient.
@@ -273,7 +257,6 @@ class MaximumEntropyIRL:
 
     def causal_log_likelihood(self, D, theta) -> float:
         """sum over tau in D of sum_k gamma^(k-1) log P_pi(a_k | s_k): D's causal log likelihood.
-
         With finite_horizon, a trajectory of length L is scored by the last L steps of the
         time-indexed policy. It equals ``objective`` for deterministic dynamics when b is D's
         start distribution, per trajectory length (gamma = 1: the plain sum of log probabilities).
@@ -288,8 +271,7 @@ class MaximumEntropyIRL:
             return float(self.problem.gamma**t @ np.log(P[idx]))
 
     def causal_log_likelihood_gradient(self, D, phi, theta) -> np.ndarray:
-        """The exact gradient of ``causal_log_likelihood`` at phi (theta soft-optimal for phi).
-
+        """The exact gradient of ``causal_log_likelihood`` at phi (theta soft-optimal for phi):
         ``expert_terms`` minus sum_tau U_1(s_1) plus the dynamics term sum_tau sum_k gamma^k
         (E_{s'~T(.|s_k,a_k)} U_{k+1}(s') - U_{k+1}(s_{k+1})), with U_k(s) the expected discounted
         grad_R to go. It is ``gradient`` (l2 = 0) when b is D's start distribution (per length)
@@ -345,12 +327,9 @@ class MaximumEntropyIRL:
 
 
 def enumerate_trajectories(T, start: int, horizon: int) -> tuple[np.ndarray, np.ndarray]:
-    """Every trajectory of ``horizon`` steps of a deterministic MDP from state ``start``.
-
-    Returns states (N, horizon + 1) and actions (N, horizon), N = A^horizon, one row per action
-    sequence in lexicographic order. Book: the sum over all trajectories of Eq. 18.10, by brute
-    force (Section 18.5, footnote 10).
-    """
+    """Every trajectory of ``horizon`` steps of a deterministic MDP from state ``start``: states
+    (N, horizon + 1) and actions (N, horizon), N = A^horizon, one row per action sequence in
+    lexicographic order. Book: Eq. 18.10's sum over all trajectories (Section 18.5, footnote 10)."""
     T2, S, A = check_transition(T)
     horizon = check_positive_int("horizon", horizon)
     dense = T2.toarray() if hasattr(T2, "toarray") else np.asarray(T2)

@@ -31,13 +31,8 @@ from chapter18.problems.mdp import (
     feature_table,
 )
 
-__all__ = [
-    "InverseReinforcementLearning",
-    "MarginIterate",
-    "calc_policy_mixture",
-    "calc_weighting",
-    "empirical_feature_expectations",
-]
+__all__ = ["InverseReinforcementLearning", "MarginIterate", "calc_policy_mixture",
+           "calc_weighting", "empirical_feature_expectations"]
 
 #: Clarabel's tolerances, tighter than its defaults (1e-8), so that a mixture whose optimum is a
 #: single policy comes back as exactly that policy and margins are exact to about 1e-10.
@@ -78,13 +73,11 @@ def _solve(program, what: str) -> None:
 
 def calc_weighting(mu_E, mus, nonnegative: bool = True) -> tuple[float, np.ndarray]:
     """The largest margin t and its weights phi (Eq. 18.6), a second-order cone program.
-
     Maximize t subject to phi . mu_E >= phi . mu_i + t for every row mu_i of ``mus`` and
     ||phi||_2 <= 1; ``nonnegative`` adds the book's code's phi >= 0 (False: the text's Eq. 18.6).
     (0, 0) is always feasible, so t >= 0; when nothing separates mu_E (t = 0 within rounding)
     the answer is (0.0, zeros(k)). The returned t is the margin the returned phi achieves.
-    Book: Algorithm 18.5, ``calc_weighting`` (Clarabel instead of Ipopt).
-    """
+    Book: Algorithm 18.5, ``calc_weighting`` (Clarabel instead of Ipopt)."""
     import cvxpy as cp
 
     mu_E, M = _check_mus(mu_E, mus)
@@ -101,12 +94,10 @@ def calc_weighting(mu_E, mus, nonnegative: bool = True) -> tuple[float, np.ndarr
 
 def calc_policy_mixture(mu_E, mus) -> np.ndarray:
     """Mixture weights lambda minimizing ||mu_E - sum_i lambda_i mu_i||_2 on the simplex (Eq. 18.7).
-
     The norm itself is minimized (the book squares it: same minimizer), which the cone solver
     gets to about 1e-12 even when the optimum is 0; weights below 1e-9 become 0 and the rest is
     renormalized. Where several mixtures are optimal the solver's is returned.
-    Book: Algorithm 18.5, ``calc_policy_mixture`` (Clarabel instead of Ipopt).
-    """
+    Book: Algorithm 18.5, ``calc_policy_mixture`` (Clarabel instead of Ipopt)."""
     import cvxpy as cp
 
     mu_E, M = _check_mus(mu_E, mus)
@@ -119,9 +110,7 @@ def calc_policy_mixture(mu_E, mus) -> np.ndarray:
 
 def empirical_feature_expectations(D, beta: Callable, gamma: float) -> np.ndarray:
     """mu = mean over the trajectories of D of sum_k gamma^(k-1) beta(s_k, a_k), shape (k,).
-
-    Book: Algorithm 18.4's ``feature_expectations`` applied to expert demonstrations (mu_E).
-    """
+    Book: Algorithm 18.4's ``feature_expectations`` applied to expert demonstrations (mu_E)."""
     if not isinstance(D, DiscreteTrajectories):
         raise TypeError(f"D must be DiscreteTrajectories, got {type(D).__name__}")
     check_callable("beta", beta)
@@ -135,12 +124,10 @@ def empirical_feature_expectations(D, beta: Callable, gamma: float) -> np.ndarra
 @dataclass(frozen=True)
 class MarginIterate:
     """One iteration of Algorithm 18.5: policy k and the margin Eq. 18.6 finds after adding it.
-
     ``theta`` and ``mu`` are the k-th policy (the starting one, then the RL step's answers) and
     its feature expectations; ``t`` and ``phi`` solve Eq. 18.6 against policies 1..k. The last
     record of a run has t <= epsilon (the book's stop) unless a cap or a repeat stopped it.
-    Book: one pass of the loop of Algorithm 18.5.
-    """
+    Book: one pass of the loop of Algorithm 18.5."""
 
     t: float  # margin
     phi: np.ndarray  # weights of R_phi(s, a) = phi . beta(s, a)
@@ -151,7 +138,6 @@ class MarginIterate:
 @dataclass(frozen=True)
 class InverseReinforcementLearning:
     """Maximum margin IRL on a discrete problem: match the expert's feature expectations mu_E.
-
     ``policy(theta, states, rng) -> actions`` is the parameterized policy (e.g. ``TabularPolicy``),
     ``beta(states, actions) -> (n, k)`` the binary features, ``RL(phi, policy, theta) -> theta``
     the RL step for the reward phi . beta (e.g. ``DynamicProgrammingRL``). Feature expectations
@@ -160,8 +146,7 @@ class InverseReinforcementLearning:
     Book: Algorithms 18.4 and 18.5. Departures: ``k_max`` caps the book's ``while true``; with exact
     feature expectations the loop also stops when RL returns a policy whose mu is already known
     (the book's loop would repeat it forever); ``nonnegative`` keeps the code's phi >= 0 (False:
-    the text's Eq. 18.6); RL gets phi as an argument instead of ``copyto!(RL.ϕ, ϕ)``.
-    """
+    the text's Eq. 18.6); RL gets phi as an argument instead of ``copyto!(RL.ϕ, ϕ)``."""
 
     problem: DiscreteMDP  # problem
     b: np.ndarray | None  # initial state distribution (None: the problem's b)
@@ -198,9 +183,7 @@ class InverseReinforcementLearning:
     def feature_expectations(self, theta, rng=None) -> np.ndarray:
         """mu of the policy theta: the mean over m rollouts of depth d of
         sum_k gamma^(k-1) beta(s_k, a_k), or (``exact``) its expectation by the forward recursion.
-
-        Book: Algorithm 18.4, ``feature_expectations`` (the exact variant is this project's).
-        """
+        Book: Algorithm 18.4, ``feature_expectations`` (the exact variant is this project's)."""
         P = self.problem
         if self.exact:
             return P.feature_expectations(self.policy.table(theta), self.features, self.b, self.d)

@@ -27,8 +27,7 @@ __all__ = ["SMILe", "SMILeIteration"]
 class SMILeIteration:
     """Iteration k: the mixture ``pi`` that drove its rollouts, who acted (``sources`` (m, d): -1
     expert, i component i, -2 none), the fresh ``D``, and the components and weights after it.
-    Book: one pass of Algorithm 18.3's loop; (Ps, thetas) of the last one is its return value.
-    """
+    Book: one pass of Algorithm 18.3's loop; (Ps, thetas) of the last one is its return value."""
 
     k: int  # iteration, 1..k_max
     pi: MixedPolicy  # the policy the rollouts followed

@@ -22,10 +22,12 @@ def _check_episode(name: str, episode, n: int) -> np.ndarray:
     if episode is None:
         return np.zeros(n, dtype=np.int64)
     e = np.asarray(episode)
-    if not (e.dtype.kind in "iu" or (e.dtype.kind == "f" and np.isfinite(e).all() and (e == np.round(e)).all())):
+    whole = e.dtype.kind == "f" and np.isfinite(e).all() and (e == np.round(e)).all()
+    if not (e.dtype.kind in "iu" or whole):
         raise TypeError(f"{name} must hold integer episode numbers, got dtype {e.dtype}")
     if e.shape != (n,):
-        raise ValueError(f"{name} must have shape ({n},), one episode number per pair, got {e.shape}")
+        raise ValueError(f"{name} must have shape ({n},), one episode number per pair, got "
+                         f"{e.shape}")
     e = e.astype(np.int64)
     if n and e.min() < 0:
         raise ValueError(f"{name} must hold episode numbers >= 0, found {e.min()}")
@@ -55,13 +57,10 @@ class Demonstrations:
     def __len__(self) -> int:
         return int(self.actions.shape[0])
 
-    @property
-    def state_dim(self) -> int:
-        return int(self.states.shape[1])
+    state_dim = property(lambda self: int(self.states.shape[1]))
 
     def trajectories(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The (states, actions) of each trajectory, by episode number, pairs in order.
-
         Book: D as trajectories tau, as Sections 18.4 to 18.6 use it."""
         order = np.argsort(self.episode, kind="stable")
         cuts = np.flatnonzero(np.diff(self.episode[order])) + 1
@@ -69,33 +68,34 @@ class Demonstrations:
 
     def append(self, states, actions, episode=None) -> "Demonstrations":
         """A new data set: these pairs followed by the given ones (the book's ``push!``).
-
         The new pairs form new trajectories, numbered after this data set's: ``episode`` (None:
         one trajectory) is shifted by 1 + the largest episode number here.
-        Book: Algorithm 18.2's ``push!(D, (s, a))``, as a new data set.
-        """
+        Book: Algorithm 18.2's ``push!(D, (s, a))``, as a new data set."""
         extra = Demonstrations(states, actions, self.n_actions, episode)
         if len(extra) and extra.state_dim != self.state_dim:
-            raise ValueError(f"states must have {self.state_dim} columns like the data set, got {extra.state_dim}")
+            raise ValueError(f"states must have {self.state_dim} columns like the data set, got "
+                             f"{extra.state_dim}")
         shift = int(self.episode.max()) + 1 if len(self) else 0
-        return Demonstrations(np.concatenate([self.states, extra.states]), np.concatenate([self.actions, extra.actions]),
+        states = np.concatenate([self.states, extra.states])
+        return Demonstrations(states, np.concatenate([self.actions, extra.actions]),
                               self.n_actions, np.concatenate([self.episode, extra.episode + shift]))
 
     def subset(self, index) -> "Demonstrations":
-        """The pairs at ``index`` (a slice, mask or integer array), episodes kept. Book: a part of D."""
+        """The pairs at ``index`` (slice, mask or integer array), episodes kept. Book: part of D."""
         try:
             states, actions, episode = self.states[index], self.actions[index], self.episode[index]
         except IndexError as exc:
-            raise ValueError(f"index must select pairs of this data set of {len(self)} ({exc})") from None
+            raise ValueError(f"index must select pairs of this data set of {len(self)} "
+                             f"({exc})") from None
         return Demonstrations(states, actions, self.n_actions, episode)
 
 
 def as_demonstrations(D, n_actions: int | None = None, name: str = "D") -> Demonstrations:
     """D as ``Demonstrations`` (from itself or a (states, actions) pair); empty D refused.
-
     Book: the data set D of Algorithms 18.1 to 18.3."""
     if isinstance(D, Demonstrations):
-        out = D if n_actions in (None, D.n_actions) else Demonstrations(D.states, D.actions, n_actions, D.episode)
+        same = n_actions in (None, D.n_actions)
+        out = D if same else Demonstrations(D.states, D.actions, n_actions, D.episode)
     elif isinstance(D, tuple) and len(D) == 2:
         try:
             out = Demonstrations(D[0], D[1], 3 if n_actions is None else n_actions)
@@ -110,7 +110,8 @@ def as_demonstrations(D, n_actions: int | None = None, name: str = "D") -> Demon
 
 def demonstration_arrays(D, name: str = "D") -> tuple[np.ndarray, np.ndarray]:
     """The (states, actions) of D (``Demonstrations`` or a pair): states (n, state_dim) finite,
-    actions (n,) integers >= 0 (the policy checks the upper end), n >= 1. Book: D of Algorithm 18.1."""
+    actions (n,) integers >= 0 (the policy checks the upper end), n >= 1.
+    Book: D of Algorithm 18.1."""
     if isinstance(D, Demonstrations):
         states, actions = D.states, D.actions
     elif isinstance(D, tuple) and len(D) == 2:

@@ -46,16 +46,15 @@ _N_ACTIONS = re.compile(r"n_actions\s*=\s*(\S*)")
 
 def default_state_names(state_dim: int) -> tuple[str, ...]:
     """Column names for states: ``("x", "v")`` for 2-d states (the mountain car), else s1, s2, ...
-
-    Book: not in the book (file format of this project).
-    """
+    Book: not in the book (file format of this project)."""
     state_dim = check_positive_int("state_dim", state_dim)
     return ("x", "v") if state_dim == 2 else tuple(f"s{i + 1}" for i in range(state_dim))
 
 
 def _check_path(path, for_reading: bool) -> Path:
     if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
-        raise TypeError(f"path must be a file path (str or os.PathLike), got {type(path).__name__}")
+        raise TypeError("path must be a file path (str or os.PathLike), got "
+                        f"{type(path).__name__}")
     p = Path(path)
     if p.suffix.lower() not in FORMATS:
         raise ValueError(f"path must end in .npz or .csv, got {p.name!r}")
@@ -66,14 +65,16 @@ def _check_path(path, for_reading: bool) -> Path:
 
 def _check_names(state_names, state_dim: int, argument: str = "state_names") -> tuple[str, ...]:
     if isinstance(state_names, str) or not isinstance(state_names, Sequence | np.ndarray):
-        raise TypeError(f"{argument} must be a sequence of column names, got {type(state_names).__name__}")
+        raise TypeError(f"{argument} must be a sequence of column names, got "
+                        f"{type(state_names).__name__}")
     names = tuple(state_names)
     if len(names) != state_dim:
-        raise ValueError(f"{argument} must hold {state_dim} names (one per state component), got {len(names)}")
+        raise ValueError(f"{argument} must hold {state_dim} names (one per state component), "
+                         f"got {len(names)}")
     for i, name in enumerate(names):
         if not isinstance(name, str) or not _NAME.match(name):
-            raise ValueError(f"{argument} must be simple names (letters, digits, _ . -; starting with a letter "
-                             f"or _), got {name!r}")
+            raise ValueError(f"{argument} must be simple names (letters, digits, _ . -; starting "
+                             f"with a letter or _), got {name!r}")
         if name in (ACTION_COLUMN, EPISODE_COLUMN):
             raise ValueError(f"{argument} must not use {name!r} (the {name} column's name)")
         if name in names[:i]:
@@ -81,16 +82,17 @@ def _check_names(state_names, state_dim: int, argument: str = "state_names") -> 
     return names
 
 
-def save_demonstrations(path, D, state_names: Sequence[str] | None = None, n_actions: int | None = None) -> Path:
+def save_demonstrations(path, D, state_names: Sequence[str] | None = None,
+                        n_actions: int | None = None) -> Path:
     """Write the data set D to ``path`` (``.npz`` or ``.csv``, by its suffix); return the path.
-
     ``D``: ``Demonstrations`` (episodes kept) or a (states, actions) pair (``n_actions`` actions,
     3 by default as the mountain car); an empty D is refused. ``state_names``: the state columns.
-    Book: not in the book (the data set D of Algorithms 18.1 to 18.3, saved to a file).
-    """
+    Book: not in the book (the data set D of Algorithms 18.1 to 18.3, saved to a file)."""
     p = _check_path(path, for_reading=False)
-    D = as_demonstrations(D, None if n_actions is None else check_positive_int("n_actions", n_actions), "D")
-    names = default_state_names(D.state_dim) if state_names is None else _check_names(state_names, D.state_dim)
+    n_actions = None if n_actions is None else check_positive_int("n_actions", n_actions)
+    D = as_demonstrations(D, n_actions, "D")
+    names = (default_state_names(D.state_dim) if state_names is None
+             else _check_names(state_names, D.state_dim))
     if p.suffix.lower() == ".npz":
         with open(p, "wb") as fh:
             np.savez(fh, states=D.states.astype(np.float64), actions=D.actions.astype(np.int64),
@@ -101,7 +103,8 @@ def save_demonstrations(path, D, state_names: Sequence[str] | None = None, n_act
         fh.write(f"# chapter18 demonstrations: n_actions={D.n_actions}\n")
         writer = csv.writer(fh, lineterminator="\n")
         writer.writerow([*names, ACTION_COLUMN, EPISODE_COLUMN])
-        for state, action, ep in zip(D.states.tolist(), D.actions.tolist(), D.episode.tolist()):
+        rows = zip(D.states.tolist(), D.actions.tolist(), D.episode.tolist(), strict=True)
+        for state, action, ep in rows:
             writer.writerow([*(repr(float(v)) for v in state), str(action), str(ep)])
     return p
 
@@ -109,19 +112,18 @@ def save_demonstrations(path, D, state_names: Sequence[str] | None = None, n_act
 def load_demonstrations(path, n_actions: int | None = None, state_dim: int | None = None,
                         state_names: Sequence[str] | None = None) -> Demonstrations:
     """Read demonstrations written by ``save_demonstrations`` (or by hand) and check them.
-
     ``n_actions``: default what the file records (a file recording none needs it).
     ``state_dim`` and ``state_names``, when given, must match the file; the states come back in
     the order of ``state_names``. Checked: the layout, that every state is a finite number, every
     action an integer in {0, ..., n_actions - 1} and every episode an integer >= 0; a problem
     raises ValueError naming the file and the place.
-    Book: not in the book (the data set D of Algorithms 18.1 to 18.3, read from a file).
-    """
+    Book: not in the book (the data set D of Algorithms 18.1 to 18.3, read from a file)."""
     p = _check_path(path, for_reading=True)
     n_actions = None if n_actions is None else check_positive_int("n_actions", n_actions)
     state_dim = None if state_dim is None else check_positive_int("state_dim", state_dim)
     if state_names is not None:
-        state_names = _check_names(state_names, len(state_names) if state_dim is None else state_dim)
+        n = len(state_names) if state_dim is None else state_dim
+        state_names = _check_names(state_names, n)
         state_dim = len(state_names)
     load = _load_npz if p.suffix.lower() == ".npz" else _load_csv
     return load(p, n_actions, state_dim, state_names)
@@ -129,7 +131,8 @@ def load_demonstrations(path, n_actions: int | None = None, state_dim: int | Non
 
 def _resolve_n_actions(file: str, recorded, asked) -> int:
     if recorded is not None and asked is not None and recorded != asked:
-        raise ValueError(f"{file}: the file records n_actions = {recorded} but n_actions = {asked} was asked for")
+        raise ValueError(f"{file}: the file records n_actions = {recorded} but n_actions = "
+                         f"{asked} was asked for")
     if asked is None and recorded is None:
         raise ValueError(f"n_actions: {file} does not record the number of actions; "
                          "pass n_actions (3 for the mountain car, 2 for CartPole)")
@@ -143,12 +146,14 @@ def _check_dims(file: str, names: tuple[str, ...], state_dim, state_names) -> li
         missing = [n for n in state_names if n not in names]
         extra = [n for n in names if n not in state_names]
         if missing or extra:
-            parts = ([f"missing {quoted(missing)}"] if missing else []) + ([f"unexpected {quoted(extra)}"] if extra else [])
+            parts = (([f"missing {quoted(missing)}"] if missing else [])
+                     + ([f"unexpected {quoted(extra)}"] if extra else []))
             raise ValueError(f"{file}: the state columns {quoted(names)} do not match "
                              f"state_names {quoted(state_names)} ({'; '.join(parts)})")
         return [names.index(n) for n in state_names]
     if state_dim is not None and len(names) != state_dim:
-        raise ValueError(f"{file}: {len(names)} state columns ({quoted(names)}), expected state_dim = {state_dim}")
+        raise ValueError(f"{file}: {len(names)} state columns ({quoted(names)}), expected "
+                         f"state_dim = {state_dim}")
     return list(range(len(names)))
 
 
@@ -161,7 +166,8 @@ def _load_csv(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
     try:
         text = p.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise ValueError(f"{file}: not a text file in UTF-8 ({exc.reason} at byte {exc.start})") from None
+        raise ValueError(f"{file}: not a text file in UTF-8 ({exc.reason} at byte "
+                         f"{exc.start})") from None
     recorded, header, header_line, rows = None, None, 0, []
     reader = csv.reader(text.splitlines())
     for fields in reader:
@@ -170,7 +176,8 @@ def _load_csv(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
             m = _N_ACTIONS.search(",".join(fields)) if header is None else None
             if m:
                 if not re.fullmatch(r"[0-9]+", m.group(1)) or int(m.group(1)) < 1:
-                    raise ValueError(f"{file}: line {line_no}: n_actions must be a positive integer, got {m.group(1)!r}")
+                    raise ValueError(f"{file}: line {line_no}: n_actions must be a positive "
+                                     f"integer, got {m.group(1)!r}")
                 recorded = int(m.group(1))
         elif any(f.strip() for f in fields):  # blank lines are skipped
             if header is None:
@@ -178,7 +185,8 @@ def _load_csv(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
             else:
                 rows.append((line_no, fields))
     if header is None:
-        raise ValueError(f"{file}: the file is empty (expected a header line such as 'x,v,action')")
+        raise ValueError(f"{file}: the file is empty (expected a header line such as "
+                         "'x,v,action')")
     where = f"{file}: line {header_line}"
     for i, name in enumerate(header):
         if not name:
@@ -186,7 +194,8 @@ def _load_csv(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
         if header.index(name) != i:
             raise ValueError(f"{where}: column {name!r} appears twice in the header")
     if ACTION_COLUMN not in header:
-        raise ValueError(f"{where}: no {ACTION_COLUMN!r} column in the header (found {', '.join(map(repr, header))})")
+        raise ValueError(f"{where}: no {ACTION_COLUMN!r} column in the header (found "
+                         f"{', '.join(map(repr, header))})")
     a_col = header.index(ACTION_COLUMN)
     e_col = header.index(EPISODE_COLUMN) if EPISODE_COLUMN in header else None
     s_cols = [i for i in range(len(header)) if i not in (a_col, e_col)]
@@ -197,10 +206,12 @@ def _load_csv(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
     n_act = _resolve_n_actions(file, recorded, n_actions)
     if not rows:
         raise ValueError(f"{file}: no state-action pairs after the header (line {header_line})")
-    states, actions, episode = np.empty((len(rows), len(names))), *np.zeros((2, len(rows)), dtype=np.int64)
+    states = np.empty((len(rows), len(names)))
+    actions, episode = np.zeros((2, len(rows)), dtype=np.int64)
     for r, (line_no, fields) in enumerate(rows):
         if len(fields) != len(header):
-            raise ValueError(f"{file}: line {line_no} has {len(fields)} fields, the header has {len(header)} columns")
+            raise ValueError(f"{file}: line {line_no} has {len(fields)} fields, the header has "
+                             f"{len(header)} columns")
         for j, c in enumerate(s_cols):
             states[r, j] = _state_value(f"{file}: line {line_no}, column {header[c]!r}", fields[c])
         actions[r] = _index_value(file, line_no, ACTION_COLUMN, fields[a_col], n_act)
@@ -266,17 +277,20 @@ def _load_npz(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
         raise ValueError(f"{file}: holds a single array, not a .npz archive of named arrays")
     with archive:
         found, arrays = list(archive.files), {}
-        for key in [k for k in ("states", "actions", "episode", "n_actions", "state_names") if k in found]:
+        keys = ("states", "actions", "episode", "n_actions", "state_names")
+        for key in [k for k in keys if k in found]:
             try:
                 arrays[key] = archive[key]
             except ValueError as exc:
                 if "pickle" in str(exc):
-                    raise ValueError(f"{file}: array {key!r} holds Python objects (it needs pickle); "
-                                     "only arrays of numbers and strings are read") from None
+                    msg = "only arrays of numbers and strings are read"
+                    raise ValueError(f"{file}: array {key!r} holds Python objects (it needs "
+                                     f"pickle); {msg}") from None
                 raise ValueError(f"{file}: array {key!r} cannot be read ({exc})") from None
     for key in ("states", "actions"):
         if key not in arrays:
-            raise ValueError(f"{file}: no array {key!r} (found {', '.join(map(repr, found)) or 'no arrays'})")
+            listed = ", ".join(map(repr, found)) or "no arrays"
+            raise ValueError(f"{file}: no array {key!r} (found {listed})")
     S, A, E = arrays["states"], arrays["actions"], arrays.get("episode")
     for key, v, ndim, shape, what in (("states", S, 2, "(n, state_dim)", "real numbers"),
                                       ("actions", A, 1, "(n,)", "integer action indices")):
@@ -285,7 +299,8 @@ def _load_npz(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
         if not _real(v):
             raise ValueError(f"{file}: {key!r} must hold {what}, got dtype {v.dtype}")
     if A.shape[0] != S.shape[0]:
-        raise ValueError(f"{file}: 'actions' has {A.shape[0]} entries but 'states' has {S.shape[0]} rows")
+        raise ValueError(f"{file}: 'actions' has {A.shape[0]} entries but 'states' has "
+                         f"{S.shape[0]} rows")
     if S.shape[0] == 0:
         raise ValueError(f"{file}: no state-action pairs (the arrays are empty)")
     recorded = None
@@ -298,8 +313,8 @@ def _load_npz(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
     if "state_names" in arrays:
         v = arrays["state_names"]
         if v.ndim != 1 or v.dtype.kind != "U" or v.shape[0] != S.shape[1]:
-            raise ValueError(f"{file}: 'state_names' must hold {S.shape[1]} strings (one per state column), "
-                             f"got {v.dtype} of shape {v.shape}")
+            raise ValueError(f"{file}: 'state_names' must hold {S.shape[1]} strings (one per state "
+                             f"column), got {v.dtype} of shape {v.shape}")
         try:
             names = _check_names([str(n) for n in v], S.shape[1], "'state_names'")
         except ValueError as exc:
@@ -310,11 +325,13 @@ def _load_npz(p: Path, n_actions, state_dim, state_names) -> Demonstrations:
     bad = np.argwhere(~np.isfinite(S))
     if bad.size:
         r, c = bad[0]
-        raise ValueError(f"{file}: 'states' row {r}, column {names[c]!r} is {S[r, c]} (states must be finite numbers)")
+        raise ValueError(f"{file}: 'states' row {r}, column {names[c]!r} is {S[r, c]} (states "
+                         "must be finite numbers)")
     A = _whole(file, "actions", A, "an integer action index")
     out = np.flatnonzero((A < 0) | (A >= n_act))
     if out.size:
-        raise ValueError(f"{file}: 'actions' row {out[0]} is {A[out[0]]}, not an action index in {_action_range(n_act)}")
+        raise ValueError(f"{file}: 'actions' row {out[0]} is {A[out[0]]}, not an action index "
+                         f"in {_action_range(n_act)}")
     if E is not None:
         if E.shape != A.shape or not _real(E):
             raise ValueError(f"{file}: 'episode' must hold {A.shape[0]} integers (one per pair), "

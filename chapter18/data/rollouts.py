@@ -15,7 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chapter18._validation import check_actions, check_array, check_positive_int, check_rng, check_states
+from chapter18._validation import (
+    check_actions,
+    check_array,
+    check_positive_int,
+    check_rng,
+    check_states,
+)
 from chapter18.data.demonstrations import Demonstrations
 
 __all__ = ["TaggedProblem", "Trajectories", "rollout", "sample_starts"]
@@ -26,13 +32,11 @@ Act = Callable[[np.ndarray, np.random.Generator], np.ndarray]
 @dataclass(frozen=True)
 class Trajectories:
     """m rollouts of depth d, stopped at the goal.
-
     ``states`` (m, d + 1, state_dim): s_1 ... s_{d+1}; after the goal the state repeats.
     ``actions`` (m, d): the action taken at each step, -1 once the rollout has ended.
     ``active`` (m, d): True where step t was taken from a non-terminal state.
     ``rewards`` (m, d): the reward of each step taken, 0 after the end.
-    Book: the trajectories of Algorithms 18.2 to 18.4's rollouts, stored as arrays.
-    """
+    Book: the trajectories of Algorithms 18.2 to 18.4's rollouts, stored as arrays."""
 
     states: np.ndarray
     actions: np.ndarray
@@ -44,58 +48,50 @@ class Trajectories:
         m, d = states.shape[0], states.shape[1] - 1
         actions = np.asarray(self.actions)
         if actions.shape != (m, d) or not np.issubdtype(actions.dtype, np.integer):
-            raise ValueError(f"actions must be integer action indices of shape (m, d) = ({m}, {d}) for states "
-                             f"of shape {states.shape}, got {actions.dtype} of shape {actions.shape}")
+            raise ValueError(f"actions must be integer action indices of shape (m, d) = ({m}, {d}) "
+                             f"for states of shape {states.shape}, got {actions.dtype} of shape "
+                             f"{actions.shape}")
         active = np.asarray(self.active)
         if active.shape != (m, d) or active.dtype != bool:
             raise ValueError(f"active must be a boolean array of shape ({m}, {d}), "
                              f"got {active.dtype} of shape {active.shape}")
         rewards = check_array("rewards", self.rewards, shape=(m, d))
-        for name, value in (("states", states), ("actions", actions), ("active", active), ("rewards", rewards)):
+        for name, value in (("states", states), ("actions", actions), ("active", active),
+                            ("rewards", rewards)):
             object.__setattr__(self, name, value)
 
     m = property(lambda self: int(self.actions.shape[0]))  # number of rollouts
     d = property(lambda self: int(self.actions.shape[1]))  # depth
 
-    @property
-    def steps(self) -> np.ndarray:
-        """Steps taken by each rollout (the steps to the goal where it was reached), (m,)."""
-        return self.active.sum(axis=1)
-
-    @property
-    def reached_goal(self) -> np.ndarray:
-        """Whether each rollout ended at a terminal state within d steps, (m,)."""
-        return self.steps < self.d
-
-    @property
-    def success_rate(self) -> float:
-        return float(self.reached_goal.mean())
-
-    @property
-    def returns(self) -> np.ndarray:
-        """Undiscounted return of each rollout, (m,)."""
-        return self.rewards.sum(axis=1)
+    steps = property(lambda self: self.active.sum(axis=1),
+                     doc="Steps taken by each rollout (to the goal where it was reached), (m,).")
+    reached_goal = property(lambda self: self.steps < self.d,
+                            doc="Whether each rollout ended at a terminal state within d steps.")
+    success_rate = property(lambda self: float(self.reached_goal.mean()))
+    returns = property(lambda self: self.rewards.sum(axis=1), doc="Undiscounted returns, (m,).")
 
     def visited_states(self) -> np.ndarray:
-        """The states where an action was taken, rollout by rollout, (n, state_dim). Book: what πE labels."""
+        """The states where an action was taken, rollout by rollout, (n, state_dim).
+        Book: what πE labels."""
         return self.states[:, :-1][self.active]
 
     def episodes(self) -> np.ndarray:
-        """The rollout of each pair of ``visited_states()``, (n,). Book: the trajectory tau of each pair."""
+        """The rollout of each pair of ``visited_states()``, (n,). Book: each pair's tau."""
         return np.nonzero(self.active)[0]
 
     def demonstrations(self, n_actions: int) -> Demonstrations:
-        """The visited pairs as D, episode = rollout index. Book: the trajectories as a data set D."""
-        return Demonstrations(self.visited_states(), self.taken_actions(), n_actions, self.episodes())
+        """The visited pairs as D, episode = rollout index. Book: the trajectories as D."""
+        s, a = self.visited_states(), self.taken_actions()
+        return Demonstrations(s, a, n_actions, self.episodes())
 
     def taken_actions(self) -> np.ndarray:
-        """The actions taken at ``visited_states()``, (n,). Book: the actions of Algorithms 18.2 to 18.4."""
+        """The actions taken at ``visited_states()``, (n,). Book: Algorithms 18.2 to 18.4."""
         return self.actions[self.active]
 
 
-def sample_starts(b, rng: np.random.Generator, m: int, state_dim: int, name: str = "b") -> np.ndarray:
+def sample_starts(b, rng: np.random.Generator, m: int, state_dim: int,
+                  name: str = "b") -> np.ndarray:
     """Start states from ``b``: a callable b(rng, m) or an array of m states; checked.
-
     Book: s ~ b, the start of every rollout in Algorithms 18.2 to 18.4."""
     m = check_positive_int("m", m)
     if callable(b):
@@ -103,39 +99,40 @@ def sample_starts(b, rng: np.random.Generator, m: int, state_dim: int, name: str
         try:
             starts = check_states(f"{name}(rng, m)", starts, state_dim)
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"{name} must produce states of shape (m, {state_dim}): {exc}") from None
+            raise ValueError(f"{name} must produce states of shape (m, {state_dim}): "
+                             f"{exc}") from None
         if starts.shape[0] != m:
             raise ValueError(f"{name}(rng, {m}) must return {m} states, got {starts.shape[0]}")
         return starts
     try:
         starts = check_states(name, b, state_dim)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a callable b(rng, m) or an array of start states (m, {state_dim}): {exc}") from None
+        raise ValueError(f"{name} must be a callable b(rng, m) or an array of start states "
+                         f"(m, {state_dim}): {exc}") from None
     if starts.shape[0] != m:
         raise ValueError(f"{name} holds {starts.shape[0]} start states but m = {m}")
     return starts
 
 
 def rollout(problem, act: Act, b, m: int, d: int, rng, noisy: bool = True) -> Trajectories:
-    """Run m rollouts of depth d from s ~ b under ``act``, all as one batch.
-
-    Each step calls ``act`` once on the rollouts still running, then advances them with the
-    problem's stochastic ``transition`` (``noisy=True``, as the book's DAgger and SMILe sample
-    ``rand(T(s, a))``) or its deterministic ``step`` (as the book's ``simulate``). A rollout stops
-    at a terminal state. The book's loops run all d steps: a rollout that reaches the absorbing
-    goal after t steps pushes d - t more pairs at the goal state into D. Stopping leaves them out,
-    so D here has no goal pairs, which changes the weights of Algorithm 18.1's mean over D.
-    Book: the inner loops of Algorithms 18.2 to 18.4 (vectorized over the m rollouts).
-    """
+    """Run m rollouts of depth d from s ~ b under ``act``, all as one batch: each step calls
+    ``act`` once on the rollouts still running, then advances them by the problem's stochastic
+    ``transition`` (``noisy=True``, as the book's DAgger and SMILe sample ``rand(T(s, a))``) or
+    deterministic ``step`` (the book's ``simulate``). A rollout stops at a terminal state; the
+    book's loops run all d steps, pushing d - t more pairs at the absorbing goal into D after t
+    steps. D here has no goal pairs, which changes the weights of Algorithm 18.1's mean over D.
+    Book: the inner loops of Algorithms 18.2 to 18.4 (vectorized over the m rollouts)."""
     rng = check_rng("rng", rng)
     m = check_positive_int("m", m)
     d = check_positive_int("d", d)
     if not callable(act):
-        raise TypeError(f"act must be callable act(states, rng) -> actions, got {type(act).__name__}")
+        raise TypeError("act must be callable act(states, rng) -> actions, got "
+                        f"{type(act).__name__}")
+    methods = ("is_terminal", "reward", "step", "transition")
     if not (hasattr(problem, "state_dim") and hasattr(problem, "n_actions")) or not all(
-            callable(getattr(problem, f, None)) for f in ("is_terminal", "reward", "step", "transition")):
-        raise TypeError("problem must have state_dim, n_actions, is_terminal, reward, step and transition "
-                        f"(see chapter18.data.rollouts), got {type(problem).__name__}")
+            callable(getattr(problem, f, None)) for f in methods):
+        raise TypeError("problem must have state_dim, n_actions, is_terminal, reward, step and "
+                        f"transition (see chapter18.data.rollouts), got {type(problem).__name__}")
     sdim, n_actions = problem.state_dim, problem.n_actions
     terminal, advance, reward = _kernels(problem, noisy)
     s = sample_starts(b, rng, m, sdim)
@@ -160,9 +157,9 @@ def rollout(problem, act: Act, b, m: int, d: int, rng, noisy: bool = True) -> Tr
 
 
 def _kernels(problem, noisy: bool):
-    """(terminal, advance, reward) for ``rollout``: the problem's unchecked ``_terminal``, ``_step``,
-    ``_transition``, ``_reward`` where it has them (the rollout checks starts and actions), else its
-    public methods."""
+    """(terminal, advance, reward) for ``rollout``: the problem's unchecked ``_terminal``,
+    ``_step``, ``_transition``, ``_reward`` where it has them (the rollout checks starts and
+    actions), else its public methods."""
     names = ("_terminal", "_step", "_transition", "_reward")
     if all(callable(getattr(problem, n, None)) for n in names):
         advance = problem._transition if noisy else (lambda s, a, rng: problem._step(s, a))
@@ -194,4 +191,5 @@ class TaggedProblem:
 
     def transition(self, states, actions, rng):
         """The inner noisy transition; the tag column is carried over. Book: as the problem's."""
-        return np.column_stack([self.problem.transition(states[:, :-1], actions, rng), states[:, -1]])
+        s = self.problem.transition(states[:, :-1], actions, rng)
+        return np.column_stack([s, states[:, -1]])

@@ -14,17 +14,8 @@ from matplotlib.colors import Normalize, TwoSlopeNorm
 from chapter18.plotting.style import FIELD_CMAP
 from chapter18.problems.hex_world import DIRECTIONS, HexWorld
 
-__all__ = [
-    "REWARD_CMAP",
-    "draw_hex_map",
-    "draw_hex_policy",
-    "draw_hex_rewards",
-    "draw_hex_values",
-    "draw_hex_visitation",
-    "hex_axes",
-    "hex_vertices",
-    "tile_rewards",
-]
+__all__ = ["REWARD_CMAP", "draw_hex_map", "draw_hex_policy", "draw_hex_rewards", "draw_hex_values",
+           "draw_hex_visitation", "hex_axes", "hex_vertices", "tile_rewards"]
 
 #: A diverging map for signed rewards (red negative, blue positive), centred at 0.
 REWARD_CMAP = "RdBu"

@@ -11,21 +11,8 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from chapter18.plotting.car import (
-    draw_pairs,
-    draw_trajectory_lines,
-    new_figure,
-    phase_axes,
-    state_grid,
-)
-from chapter18.plotting.style import (
-    ACTION_COLORS,
-    ACTION_LABELS,
-    ACTION_MARKERS,
-    FIELD_CMAP,
-    book_style,
-    cycle,
-)
+from chapter18.plotting import car
+from chapter18.plotting.style import ACTION_COLORS, ACTION_MARKERS, FIELD_CMAP, book_style, cycle
 from chapter18.policies.mixture import mixing_probabilities, rollout_expert_probabilities
 
 __all__ = ["IterationPanels", "action_map", "comparison_figure", "dagger_figure", "draw_map",
@@ -49,13 +36,13 @@ def _occupancy(states: np.ndarray) -> np.ma.MaskedArray:
 def action_map(probabilities, resolution: int = 81) -> np.ndarray:
     """P(a = +1 | s) on a grid over the state box (rows: speed); ``probabilities``: states ->
     (n, 3). Book: the policy maps of Examples 18.3 and 18.4."""
-    X, _, S = state_grid(None, resolution)
+    X, _, S = car.state_grid(None, resolution)
     return np.asarray(probabilities(S))[:, 2].reshape(X.shape)
 
 
 def draw_map(ax: Axes, grid: np.ndarray):
     """A grid from ``action_map`` as an image over the (x, v) box. Book: Examples 18.3, 18.4."""
-    phase_axes(ax).set_xticks(X_TICKS)
+    car.phase_axes(ax).set_xticks(X_TICKS)
     return ax.imshow(grid, cmap=FIELD_CMAP, vmin=0.0, vmax=1.0, **IMAGE)
 
 
@@ -63,11 +50,11 @@ def draw_rollouts(ax: Axes, tau, background: np.ndarray | None = None, size: flo
     """Rollouts in the (x, v) plane, each visited state colored by the action taken, over the
     grid cells holding ``background`` states (earlier data) in grey. Book: Examples 18.3, 18.4.
     """
-    phase_axes(ax).set_xticks(X_TICKS)
+    car.phase_axes(ax).set_xticks(X_TICKS)
     if background is not None and len(background):
         ax.imshow(_occupancy(background), cmap=GREY, **IMAGE, zorder=0)
-    draw_trajectory_lines(ax, tau, color="0.45", linewidth=0.5, alpha=0.6)
-    draw_pairs(ax, tau.visited_states(), tau.taken_actions(), size=size, legend=False)
+    car.draw_trajectory_lines(ax, tau, color="0.45", linewidth=0.5, alpha=0.6)
+    car.draw_pairs(ax, tau.visited_states(), tau.taken_actions(), size=size, legend=False)
 
 
 def _reach(tau) -> str:
@@ -93,8 +80,7 @@ def _draw_rows(fig: Figure, rows, top: float, bottom: float, fontsize: float, le
     lo, hi = bottom / H, 1 - top / H
     cax = fig.add_axes((1 - 1.0 / W, lo + 0.25 * (hi - lo), 0.16 / W, 0.5 * (hi - lo)))
     fig.colorbar(images[0], cax=cax, label=MAP_LABEL)
-    handles = [Line2D([], [], color=ACTION_COLORS[a], marker=ACTION_MARKERS[a], linestyle="none",
-                      label=ACTION_LABELS[a]) for a in range(3)]
+    handles = car.action_handles()
     if background:
         handles.append(Line2D([], [], color=BACKGROUND, marker="s", linestyle="none",
                               label="earlier data in D"))
@@ -122,15 +108,14 @@ def dagger_figure(history, maps, final_rollouts, width: float = 11.0,
 
 
 class IterationPanels:
-    """Two panels drawn once, updated in place (an explorer's move only redraws): rollouts over
-    grey data | a policy map; ``m``: the most rollouts shown. Book: a row of Example 18.3 or 18.4.
-    """
+    """Two panels laid out once, updated in place (an explorer's move only renders): rollouts over
+    grey data | a policy map, titles of up to two lines; ``m``: the most rollouts shown.
+    Book: a row of Example 18.3 or 18.4."""
 
-    def __init__(self, m: int, width: float = 7.0, height: float = 2.6) -> None:
+    def __init__(self, m: int, width: float = 7.0, height: float = 3.0) -> None:
         with book_style():
-            self.fig = Figure(figsize=(width, height))
+            self.fig = Figure(figsize=(width, height), layout="constrained")
             left, right = self.fig.subplots(1, 2)
-            self.fig.subplots_adjust(left=0.1, right=0.98, bottom=0.16, top=0.88, wspace=0.06)
             empty = _occupancy(np.zeros((0, 2)))
             self.background = left.imshow(empty, cmap=GREY, **IMAGE, zorder=0)
             self.lines = [left.plot([], [], color="0.45", linewidth=0.5, alpha=0.6)[0]
@@ -140,10 +125,11 @@ class IterationPanels:
                            for a in range(3)]
             self.map = draw_map(right, np.zeros((2, 2)))
             for ax in (left, right):
-                phase_axes(ax).set_xticks(X_TICKS[1::2])  # no labels at the shared edge
+                car.phase_axes(ax).set(xticks=X_TICKS[1::2], yticks=(-0.05, 0, 0.05))  # few labels
             right.set_ylabel("")
             right.tick_params(labelleft=False)  # the same speed axis as the left panel
-            self.titles = (left.set_title(" ", fontsize=9), right.set_title(" ", fontsize=9))
+            self.titles = (left.set_title("\n", fontsize=10), right.set_title("\n", fontsize=10))
+            car.pin_layout(self.fig)  # laid out once: a move only renders
 
     def update(self, tau, grid: np.ndarray, background=None, titles=("", "")) -> Figure:
         """Show rollouts ``tau``, a map ``grid`` and ``background`` states; return the figure.
@@ -226,7 +212,7 @@ def comparison_figure(methods, success, steps, labels, eval_m: int, eval_d: int,
     mean over seeds, bands +- one standard error.
     Book: Sections 18.1 to 18.3 (the book compares the methods in words, not in a figure).
     """
-    fig, axes = new_figure(width, height, 2, 2)
+    fig, axes = car.new_figure(width, height, 2, 2)
     n, k_max = success.shape[1], success.shape[2]
     ks = np.arange(1, k_max + 1)
     for row, (values, ylabel) in enumerate(((success, "success rate"),

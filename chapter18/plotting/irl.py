@@ -67,12 +67,13 @@ def _label(ax, text, xy, offset, color, size=11, ha="left"):
 
 
 def draw_margin_iteration(ax: Axes, iterates, k: int, mu_E, *, reachable=None, limits=None,
-                          feature_names=TRAIL_NAMES, legend: bool = True, phi_length: float = 3.0):
+                          feature_names=TRAIL_NAMES, legend: bool = True, phi_length: float = 3.0,
+                          expert: str = "$\\mu_E$"):
     """Iteration k (0-based) of a two-feature run in the plane: mu_E, the policies 1..k+1 found,
     the max-margin separator (solid, halfway between the dashed lines through mu_E and the closest
     mu_i), phi perpendicular to it, the margin t, and the next policy's mu (open circle).
-    ``iterates`` is ``list(irl.iterates(...))``; the hull of ``reachable`` points is shaded.
-    Book: Figure 18.2 (one of its rows).
+    ``iterates`` is ``list(irl.iterates(...))``; the hull of ``reachable`` points is shaded;
+    ``expert`` names mu_E (plain text such as "μᴇ" draws faster). Book: Figure 18.2 (a row).
     """
     mu_E = np.asarray(mu_E, dtype=float)
     mus = np.array([it.mu for it in iterates[: k + 1]])
@@ -122,12 +123,12 @@ def draw_margin_iteration(ax: Axes, iterates, k: int, mu_E, *, reachable=None, l
         ax.plot(*new_mu, "o", markersize=13 if same else 9, markerfacecolor="none",
                 markeredgecolor=POLICY, markeredgewidth=1.8, zorder=8,
                 label="RL's next policy, optimal for φ")
-        _label(ax, _sup("μ", k + 2) + (" = $\\mu_E$" if same else ""), new_mu,
+        _label(ax, _sup("μ", k + 2) + (f" = {expert}" if same else ""), new_mu,
                (12, -16) if same else (8, 5), POLICY)
     ax.plot(*mu_E, "*", markersize=17, color=EXPERT, markeredgecolor="white", zorder=7,
-            label="expert $\\mu_E$")
+            label=f"expert {expert}")
     if not same:
-        _label(ax, "$\\mu_E$", mu_E, (-8, 8), EXPERT, size=12, ha="right")
+        _label(ax, expert, mu_E, (-8, 8), EXPERT, size=12, ha="right")
     ax.set_aspect("equal")
     ax.set_xlabel(feature_names[0])
     ax.set_ylabel(feature_names[1])

@@ -65,16 +65,13 @@ def figure_bytes(fig: Figure) -> dict[str, bytes]:
 
 def save_figure(fig: Figure, label: str, caption: str) -> Figure:
     """Save (or check) ``fig`` under its book label; return ``fig`` so the cell shows it.
-
     ``caption`` is one line saying what the figure shows; the README's gallery prints it.
-    Book: the chapter's figures and examples, under their own numbers.
-    """
+    Book: the chapter's figures and examples, under their own numbers."""
     if not isinstance(fig, Figure):
         raise TypeError(f"fig must be a matplotlib Figure, got {type(fig).__name__}")
     if not isinstance(label, str) or not LABEL_PATTERN.match(label):
-        raise ValueError(
-            f"label must be a book label like 'example-18.1' or 'section-18.5-learned-reward', got {label!r}"
-        )
+        raise ValueError("label must be a book label like 'example-18.1' or "
+                         f"'section-18.5-learned-reward', got {label!r}")
     if not isinstance(caption, str) or not caption.strip():
         raise ValueError("caption must be a non-empty string")
     mode = os.environ.get("CHAPTER18_FIGURES", "")

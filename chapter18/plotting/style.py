@@ -14,18 +14,8 @@ from pathlib import Path
 import matplotlib as mpl
 import matplotlib.style
 
-__all__ = [
-    "ACTION_COLORS",
-    "ACTION_LABELS",
-    "ACTION_MARKERS",
-    "COLORS",
-    "FIELD_CMAP",
-    "LINESTYLES",
-    "MARKERS",
-    "STYLE_FILE",
-    "book_style",
-    "cycle",
-]
+__all__ = ["ACTION_COLORS", "ACTION_LABELS", "ACTION_MARKERS", "COLORS", "FIELD_CMAP", "LINESTYLES",
+           "MARKERS", "STYLE_FILE", "book_style", "cycle"]
 
 #: The book's named colors.
 COLORS = {
@@ -53,9 +43,7 @@ STYLE_FILE = Path(__file__).with_name("book.mplstyle")
 
 def cycle(i: int) -> dict:
     """Color, marker and line style of the i-th series (wrapping around the book's cycle).
-
-    Book: the color cycle of the authors' notebook support code.
-    """
+    Book: the color cycle of the authors' notebook support code."""
     names = list(COLORS)
     k = i % len(names)
     return {"color": COLORS[names[k]], "marker": MARKERS[k], "linestyle": LINESTYLES[k]}
@@ -64,9 +52,7 @@ def cycle(i: int) -> dict:
 @contextlib.contextmanager
 def book_style() -> Iterator[None]:
     """Context manager that applies ``book.mplstyle`` and restores the previous settings.
-
-    Book: the color cycle of the authors' notebook support code (no figure of its own).
-    """
+    Book: the color cycle of the authors' notebook support code (no figure of its own)."""
     with mpl.rc_context():
         mpl.style.use(STYLE_FILE)
         yield

@@ -26,9 +26,7 @@ __all__ = ["DiscreteBayesianNetwork"]
 class DiscreteBayesianNetwork:
     """Variables ``names`` (parents first) with ``cardinalities`` and ``parents``; ``cpts`` once
     fitted, each (card of each parent ..., card of name), summing to 1 over its last axis.
-
-    Book: Figure 18.1 (Section 18.1), with the learning of chapter 4 and inference of chapter 3.
-    """
+    Book: Figure 18.1 (Section 18.1), with the learning of chapter 4 and inference of chapter 3."""
 
     names: tuple[str, ...]
     cardinalities: tuple[int, ...]
@@ -69,8 +67,7 @@ class DiscreteBayesianNetwork:
 
     def n_parameters(self, variables: Sequence[str] | None = None) -> int:
         """Free parameters of the factors of ``variables`` (default: all), each P(x | parents)
-        having (card(x) - 1) * prod(card(parents)). Book: Figure 18.1 (chapter 4's count).
-        """
+        having (card(x) - 1) * prod(card(parents)). Book: Figure 18.1 (chapter 4's count)."""
         variables = self.names if variables is None else tuple(variables)
         if not set(variables) <= set(self.names):
             raise ValueError(f"variables must be names of the network's variables, got {variables}")
@@ -80,8 +77,7 @@ class DiscreteBayesianNetwork:
     def fit(self, data, pseudocount: float = 0.0) -> DiscreteBayesianNetwork:
         """A network whose CPTs are the normalized counts of ``data`` (n, n_vars) of value indices;
         unseen parent values get the uniform distribution, or with pseudocount > 0 the Dirichlet
-        posterior mean. Book: chapter 4's maximum likelihood counts.
-        """
+        posterior mean. Book: chapter 4's maximum likelihood counts."""
         x = np.asarray(data)
         if x.ndim != 2 or x.shape[1] != len(self.names) or x.shape[0] == 0:
             raise ValueError(f"data must have shape (n, {len(self.names)}), n >= 1")

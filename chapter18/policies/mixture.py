@@ -34,7 +34,7 @@ INDEXINGS = ("book", "paper")  # the conventions for the expert's probability af
 EXPERT = -1  # ``sources`` value of an action the expert chose (components are 0, 1, ...)
 
 
-def _frozen(a):  # a read-only copy of an array theta; other thetas (a fitted classifier) as they are
+def _frozen(a):  # a read-only copy of an array theta; others (a fitted classifier) as they are
     if not isinstance(a, np.ndarray):
         return a
     a = a.copy()
@@ -62,8 +62,7 @@ def mixing_probabilities(k: int, beta: float, indexing: str = "book") -> tuple[f
 def rollout_expert_probabilities(k_max: int, beta: float, indexing: str = "book") -> np.ndarray:
     """P(the expert acts) in the rollouts of iterations 1..k_max, which follow the mixture of the
     k - 1 components so far: 1, then (1 - beta)^(k-2) (book: 1 again at k = 2) or (1 - beta)^(k-1).
-    Book: Algorithm 18.3 (the policy pi used by each iteration's rollouts).
-    """
+    Book: Algorithm 18.3 (the policy pi used by each iteration's rollouts)."""
     k_max = check_positive_int("k_max", k_max)
     return np.array([mixing_probabilities(k - 1, beta, indexing)[0] for k in range(1, k_max + 1)])
 
@@ -124,8 +123,7 @@ class MixedPolicy:
     def act_with_sources(self, states, rng) -> tuple[np.ndarray, np.ndarray]:
         """Actions (n,) and who chose them (n,: -1 the expert, i component i) for ``states``
         (n, state_dim) as ``rollout`` passes them (not re-checked).
-        Book: Algorithm 18.3's closure ``π``: ``rand() < (1-β)^(k-1)``, ``rand(Pπ)`` per state.
-        """
+        Book: Algorithm 18.3's closure ``π``: ``rand() < (1-β)^(k-1)``, ``rand(Pπ)`` per state."""
         s, rng, A = np.asarray(states, float), as_rng(rng), self.n_actions
         n, p_e = s.shape[0], self.expert_probability
         if self.k == 1 and p_e == 0.0:  # one learned policy: no mixing draw

@@ -10,7 +10,8 @@ import numpy as np
 
 from chapter18._validation import check_actions, check_array
 
-__all__ = ["check_expert", "check_parameterized_policy", "expert_labels", "policy_probabilities", "policy_theta"]
+__all__ = ["check_expert", "check_parameterized_policy", "expert_labels", "policy_probabilities",
+           "policy_theta"]
 
 
 def check_expert(expert) -> None:

@@ -46,9 +46,7 @@ def softmax(logits: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class SoftmaxPolicy:
     """pi_theta(a | s) proportional to exp(theta_a . f(s)), theta (n_actions, n_features).
-
-    Book: Section 18.1 (a differentiable policy for Algorithm 18.1) and Exercise 18.1.
-    """
+    Book: Section 18.1 (a differentiable policy for Algorithm 18.1) and Exercise 18.1."""
 
     features: Callable[[np.ndarray], np.ndarray]  # f(s): (n, state_dim) -> (n, n_features)
     n_actions: int
@@ -59,9 +57,7 @@ class SoftmaxPolicy:
         check_positive_int("n_actions", self.n_actions)
         check_positive_int("n_features", self.n_features)
 
-    @property
-    def theta_shape(self) -> tuple[int, int]:
-        return (self.n_actions, self.n_features)
+    theta_shape = property(lambda self: (self.n_actions, self.n_features))
 
     def initial_theta(self) -> np.ndarray:
         """All-zero parameters: the uniform policy. Book: Example 18.3 (the first policy)."""
@@ -105,7 +101,6 @@ class SoftmaxPolicy:
 
     def grad_log_pi(self, theta, actions, states) -> np.ndarray:
         """Per pair, d log pi(a | s) / d theta_b = (1[a = b] - pi(b | s)) f(s): (n, A, n_features).
-
         Arguments (theta, a, s) as the book's ``∇logπ(θ, a, s)``. Book: Algorithm 18.1's gradient.
         """
         F = self.feature_matrix(states)

@@ -28,11 +28,9 @@ def _check_binning(binning) -> StateBinning:
 @dataclass(frozen=True)
 class DiscreteConditionalPolicy:
     """pi(a | s) = N(s, a) / sum_a N(s, a) over binned states; uniform in bins with no data.
-
     ``counts`` (n_cells, n_actions), read-only, is theta; ``fit`` gives Eq. 18.1's closed-form
     maximum likelihood estimate (``pseudocount`` > 0: the Dirichlet posterior mean).
-    Book: Section 18.1 and Example 18.1 (the discrete conditional model of Section 2.4).
-    """
+    Book: Section 18.1 and Example 18.1 (the discrete conditional model of Section 2.4)."""
 
     binning: StateBinning
     counts: np.ndarray = field(repr=False)
@@ -57,9 +55,7 @@ class DiscreteConditionalPolicy:
         np.add.at(counts, (binning.index(s), a), 1.0)
         return cls(binning, counts, pseudocount)
 
-    @property
-    def n_actions(self) -> int:
-        return self.counts.shape[1]
+    n_actions = property(lambda self: self.counts.shape[1])
 
     @property
     def table(self) -> np.ndarray:
@@ -68,15 +64,10 @@ class DiscreteConditionalPolicy:
         total = c.sum(axis=1, keepdims=True)
         return np.divide(c, total, out=np.full_like(c, 1.0 / c.shape[1]), where=total > 0)
 
-    @property
-    def covered_cells(self) -> np.ndarray:
-        """Whether each cell holds at least one pair, shape (n_cells,)."""
-        return self.counts.sum(axis=1) > 0
-
-    @property
-    def coverage(self) -> float:
-        """The fraction of cells with data."""
-        return float(self.covered_cells.mean())
+    covered_cells = property(lambda self: self.counts.sum(axis=1) > 0,
+                             doc="Whether each cell holds at least one pair, shape (n_cells,).")
+    coverage = property(lambda self: float(self.covered_cells.mean()),
+                        doc="The fraction of cells with data.")
 
     def covered(self, states) -> np.ndarray:
         """Whether each state's cell holds data, (n,). Book: Example 18.1's covered bins."""

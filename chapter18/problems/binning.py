@@ -14,9 +14,7 @@ __all__ = ["StateBinning"]
 @dataclass(frozen=True)
 class StateBinning:
     """A regular grid over a box of continuous states; states outside fall into the edge bins.
-
-    Book: Example 18.1 (10 bins each for position and speed).
-    """
+    Book: Example 18.1 (10 bins each for position and speed)."""
 
     low: tuple[float, ...]
     high: tuple[float, ...]
@@ -27,28 +25,23 @@ class StateBinning:
         high = tuple(float(v) for v in check_array("high", self.high, ndim=1, nonempty=True))
         if isinstance(self.n_bins, (int, np.integer)):
             object.__setattr__(self, "n_bins", (int(self.n_bins),) * len(low))
-        bins = tuple(check_positive_int("n_bins", int(b) if isinstance(b, np.integer) else b) for b in self.n_bins)
+        bins = tuple(check_positive_int("n_bins", int(b) if isinstance(b, np.integer) else b)
+                     for b in self.n_bins)
         if not (len(low) == len(high) == len(bins)):
             raise ValueError("low, high and n_bins must have one entry per state dimension")
-        if any(lo >= hi for lo, hi in zip(low, high)):
+        if any(lo >= hi for lo, hi in zip(low, high, strict=True)):
             raise ValueError("low must be below high in every dimension")
         object.__setattr__(self, "low", low)
         object.__setattr__(self, "high", high)
         object.__setattr__(self, "n_bins", bins)
 
-    @property
-    def n_cells(self) -> int:
-        return int(np.prod(self.n_bins))
+    n_cells = property(lambda self: int(np.prod(self.n_bins)))
 
-    @property
-    def state_dim(self) -> int:
-        return len(self.n_bins)
+    state_dim = property(lambda self: len(self.n_bins))
 
     def edges(self, dim: int) -> np.ndarray:
         """The n_bins[dim] + 1 bin edges along dimension ``dim``.
-
-        Book: Example 18.1 (the bins of position and speed).
-        """
+        Book: Example 18.1 (the bins of position and speed)."""
         dim = check_nonnegative_int("dim", dim)
         if dim >= self.state_dim:
             raise ValueError(f"dim must be a state dimension in 0..{self.state_dim - 1}, got {dim}")
@@ -56,9 +49,7 @@ class StateBinning:
 
     def multi_index(self, states) -> np.ndarray:
         """Per-dimension bin indices, shape (n, state_dim).
-
-        Book: Example 18.1 (the bins of position and speed).
-        """
+        Book: Example 18.1 (the bins of position and speed)."""
         s = check_array("states", states, ndim=2)
         if s.shape[1] != self.state_dim:
             raise ValueError(f"states must have shape (n, {self.state_dim}), got shape {s.shape}")
@@ -68,16 +59,12 @@ class StateBinning:
 
     def index(self, states) -> np.ndarray:
         """Flat cell index of each state (row-major over dimensions), shape (n,).
-
-        Book: Example 18.1 (the discrete state of the tabular policy).
-        """
+        Book: Example 18.1 (the discrete state of the tabular policy)."""
         return np.ravel_multi_index(self.multi_index(states).T, self.n_bins)
 
     def centers(self) -> np.ndarray:
         """The centre of every cell, in flat-index order, shape (n_cells, state_dim).
-
-        Book: Example 18.1 (the bins of position and speed).
-        """
+        Book: Example 18.1 (the bins of position and speed)."""
         mids = [0.5 * (e[1:] + e[:-1]) for e in (self.edges(d) for d in range(self.state_dim))]
         grids = np.meshgrid(*mids, indexing="ij")
         return np.stack([g.ravel() for g in grids], axis=1)

@@ -57,7 +57,6 @@ def _transitions(n_rows: int, n_cols: int, p_intended: float) -> sp.csr_array:
 
 class GridWorld(DiscreteMDP):
     """An n_rows x n_cols grid as a ``DiscreteMDP`` with a sparse (S*A, S) T.
-
     ``terrain`` (n_rows, n_cols) holds integer types 0..k-1 and ``phi_true`` (k,) the reward of
     each type; ``features()`` is the one-hot terrain map beta(s, a), (S, k). Starts b: uniform.
     Book: none (a 10^4-state problem for Algorithm 18.6; the book's examples are small)."""
@@ -92,9 +91,7 @@ class GridWorld(DiscreteMDP):
         return (f"GridWorld({self.shape[0]} x {self.shape[1]}, {self.phi_true.size} terrain types, "
                 f"p_intended={self.p_intended}, gamma={self.gamma})")
 
-    @property
-    def shape(self) -> tuple[int, int]:
-        return tuple(self.terrain.shape)
+    shape = property(lambda self: tuple(self.terrain.shape))
 
     def features(self) -> np.ndarray:
         """One-hot terrain features per state, (S, k): beta(s, a) = features()[s].

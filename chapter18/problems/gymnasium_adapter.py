@@ -1,27 +1,26 @@
 """Gymnasium environments as chapter18 problems, and chapter18 policies as Gymnasium agents.
 
-``GymnasiumProblem("CartPole-v1")`` has the problem interface of ``chapter18.data.rollouts``
-(``state_dim``, ``n_actions``, ``is_terminal``, ``reward``, ``step``, ``transition`` on batches of
-states (n, state_dim), ``initial_states(rng, m)`` as b), so ``BehavioralCloning``,
+``GymnasiumProblem("CartPole-v1")`` has the problem interface of ``chapter18.data.rollouts`` on
+batches of states (n, state_dim), ``initial_states(rng, m)`` as b, so ``BehavioralCloning``,
 ``DataSetAggregation`` and ``SMILe`` run on it unchanged.
 
-Batching. A Gymnasium environment steps one state at a time and cannot in general start from an
-arbitrary state, but DAgger and SMILe step m states at once from wherever the learner drove them.
-For ``CartPoleEnv`` (CartPole-v0/v1) and ``MountainCarEnv`` (MountainCar-v0), in any
-configuration, the adapter holds a numpy copy of the environment's ``step``, operation for
-operation, with the constants read from the environment (the tests compare it step by step with
-Gymnasium and with ``CartPoleVectorEnv``; ``check_against_gymnasium`` repeats the check). The
-state is ``env.unwrapped.state`` in float64, which these environments observe (as float32).
-Others (Acrobot, whose observation is not its state, among them) are refused with a message.
+Batching. A Gymnasium environment steps one state at a time and cannot in general start anywhere,
+but DAgger and SMILe step m states at once from wherever the learner drove them. For
+``CartPoleEnv`` (CartPole-v0/v1) and ``MountainCarEnv`` (MountainCar-v0), in any configuration,
+the adapter holds a numpy copy of the environment's ``step``, operation for operation, constants
+read from the environment (the tests compare it step by step with Gymnasium and
+``CartPoleVectorEnv``; so does ``check_against_gymnasium``). The state is
+``env.unwrapped.state`` in float64, which these environments observe (as float32). Others
+(Acrobot, whose observation is not its state, among them) are refused with a message.
 
 Termination and truncation. *terminated* (CartPole: the pole past 12 degrees or the cart off
 [-2.4, 2.4]; MountainCar: x >= 0.5 with v >= 0) is ``is_terminal``; a terminal state is absorbing
 (``step`` keeps it, ``reward`` gives 0) and the step into it earns Gymnasium's reward, so a
-rollout's return is the episode's. *truncated* (the ``TimeLimit``) is the rollout depth d: a
-rollout of depth ``max_episode_steps`` from the same start with the same actions takes exactly
-the episode's steps; ``Trajectories.reached_goal`` means terminated (for CartPole a failure).
-The dynamics are deterministic after the reset, so ``transition`` equals ``step``.
-Gymnasium is an optional dependency (``pip install 'chapter18[gymnasium]'``).
+rollout's return is the episode's. *truncated* (the ``TimeLimit``) is the rollout depth d; the
+dynamics are deterministic after the reset (``transition`` is ``step``), so a rollout of depth
+``max_episode_steps`` with the same start and actions takes the episode's steps;
+``Trajectories.reached_goal`` means terminated (for CartPole a failure). Gymnasium is optional
+(``pip install 'chapter18[gymnasium]'``).
 """
 
 from __future__ import annotations
@@ -92,9 +91,7 @@ class _CartPoleModel:
         sutton = bool(getattr(env, "_sutton_barto_reward", False))
         return cls(*floats, env.kinematics_integrator == "euler", sutton)
 
-    @property
-    def step_reward(self):
-        return None if self.sutton_barto_reward else 1.0
+    step_reward = property(lambda self: None if self.sutton_barto_reward else 1.0)
 
     def terminal(self, s):  # |x| > t is x < -t or x > t, exactly
         return (np.abs(s[:, 0]) > self.x_threshold) | (np.abs(s[:, 2]) > self.theta_threshold)
@@ -169,17 +166,14 @@ def _model_for(unwrapped):
 
 
 # ------------------------------------------------------------------------------------ problem
-
-
 @dataclass(frozen=True, eq=False)
 class GymnasiumProblem:
     """A Gymnasium environment (Box observations, Discrete actions) as a batched problem.
-
-    ``env`` is an id such as ``"CartPole-v1"`` or an environment from ``gymnasium.make`` (its
-    spec's keyword arguments and time limit are kept, its constants read from ``env.unwrapped``).
-    Set from it: ``env_id``, ``env_kwargs``, ``max_episode_steps`` (None without a time limit),
+    ``env``: an id such as ``"CartPole-v1"`` or an environment from ``gymnasium.make`` (its spec's
+    keyword arguments and time limit kept, its constants read from ``env.unwrapped``). Set from
+    it: ``env_id``, ``env_kwargs``, ``max_episode_steps`` (None without a time limit),
     ``state_dim`` (= ``observation_dim``), ``n_actions``, ``state_names``, ``action_names``;
-    ``gamma`` is 1. See the module docstring for termination and truncation.
+    ``gamma`` is 1. Termination and truncation: the module docstring.
     Book: the problem P of Algorithms 18.2 and 18.3 (vectorized copies of Gymnasium's dynamics)."""
 
     env: object  # a Gymnasium environment id ("CartPole-v1") or an environment from gymnasium.make
@@ -226,8 +220,7 @@ class GymnasiumProblem:
     action_names = property(lambda self: self._model.action_names)
 
     def make_env(self, **kwargs):
-        """A fresh Gymnasium environment of this id, keyword arguments and time limit.
-        Book: not in the book (a fresh Gymnasium environment)."""
+        """A fresh Gymnasium environment of this id, keyword arguments, time limit. Book: none."""
         gym = _gymnasium()
         if self.env_id not in gym.registry:
             raise ValueError(f"env: {self.env_id} is not a registered Gymnasium id, so no fresh "
@@ -280,19 +273,18 @@ class GymnasiumProblem:
         return self._transition(s, a, check_rng("rng", rng))
 
     def reward(self, states, actions) -> np.ndarray:
-        """Gymnasium's reward for each action in each state, shape (n,); 0 at terminal states.
-        Where the reward depends on where the step lands (CartPole's ``sutton_barto_reward``: -1
-        on falling) the step is computed here too.
-        Book: the reward R(s, a) of the problem P."""
+        """Gymnasium's reward for each action in each state, shape (n,); 0 at terminal states
+        (the step is computed too where the reward depends on where it lands: CartPole's
+        ``sutton_barto_reward``, -1 on falling). Book: the reward R(s, a) of the problem P."""
         s, a = self._checked(states, actions)
         r = self._model.step_reward
         r = self._model.landing_reward(self._model.next(s, a)) if r is None else r
         return np.where(self._model.terminal(s), 0.0, r)
 
     def initial_states(self, rng: np.random.Generator, m: int) -> np.ndarray:
-        """m start states from the environment's reset distribution, drawn with ``rng``.
-        CartPole: each component U(-0.05, 0.05); MountainCar: x ~ U(-0.6, -0.4), v = 0: the
-        distribution of ``env.reset()``, not its numbers (``reset_states`` gives those).
+        """m start states from the environment's reset distribution (CartPole: each component
+        U(-0.05, 0.05); MountainCar: x ~ U(-0.6, -0.4), v = 0), drawn with ``rng``: not
+        ``env.reset()``'s numbers (``reset_states`` gives those).
         Book: the initial state distribution b of Algorithms 18.2 and 18.3."""
         return self._model.reset(check_rng("rng", rng), check_positive_int("m", m))
 
@@ -350,11 +342,10 @@ _CARTPOLE_SCALE = np.array([2.4, 1.0, 12 * 2 * math.pi / 360, 1.0])
 
 
 def cartpole_expert(states) -> np.ndarray:
-    """A hand-written CartPole controller: action 1 (push right) when u > 0, else 0 (push left).
-    u = theta + 0.5 theta_dot + 0.1 x + 0.3 x_dot: a PD controller on the pole's angle (push the
-    cart under a falling pole, earlier when it falls fast) plus a weak PD term that keeps the cart
-    near the centre of the track. It balances CartPole-v1 for all 500 steps in every episode the
-    tests run (seeds 20 to 27 and 100 to 119) and in the 50 of ``make bench``. (n, 4) -> (n,).
+    """A hand-written CartPole controller, (n, 4) -> (n,): action 1 (push right) when
+    u = theta + 0.5 theta_dot + 0.1 x + 0.3 x_dot > 0, else 0: a PD controller on the pole's angle
+    plus a weak PD term that keeps the cart near the centre. It balances CartPole-v1 for all 500
+    steps in every episode the tests run (seeds 20-27, 100-119) and in the 50 of ``make bench``.
     Book: the expert pi_E of Algorithms 18.2 and 18.3 (for CartPole; the book's is the car's)."""
     s = check_states("states", states, 4)
     k_theta, k_omega, k_x, k_v = CARTPOLE_EXPERT_GAINS
@@ -363,26 +354,22 @@ def cartpole_expert(states) -> np.ndarray:
 
 
 def cartpole_features(states) -> np.ndarray:
-    """Features for a softmax policy on CartPole: [1, x/2.4, x_dot, theta/0.21, theta_dot], (n, 5).
-    Each state component divided by a typical size (the track's half-length 2.4, the failure
-    angle 12 degrees = 0.21 rad, 1 for the speeds), so every column is of order 1. The expert's
-    rule is linear in them, so ``SoftmaxPolicy(cartpole_features, 2, 5)`` can represent it.
+    """Softmax features on CartPole: [1, x/2.4, x_dot, theta/0.21, theta_dot], (n, 5): each
+    component over a typical size (half the track, the failure angle 12 degrees = 0.21 rad, 1 for
+    speeds). The expert is linear in them: ``SoftmaxPolicy(cartpole_features, 2, 5)`` holds it.
     Book: the features f(s) of a softmax policy (Section 18.1), here for CartPole."""
     s = check_states("states", states, 4)
     return np.concatenate([np.ones((s.shape[0], 1)), s / _CARTPOLE_SCALE], axis=1)
 
 
 # --------------------------------------------------------------------------------- agents, episodes
-
-
 @dataclass(frozen=True, eq=False)
 class GymnasiumAgent:
-    """A chapter18 policy as an ``act(observation) -> action`` callable for a Gymnasium env.
-    ``policy`` is a parameterized policy with ``probabilities(theta, states)`` (such as
-    ``SoftmaxPolicy``) used with ``theta``; or, with ``theta`` None, a policy with
+    """A chapter18 policy as an ``act(observation) -> action`` callable for a Gymnasium env:
+    ``probabilities(theta, states)`` with ``theta`` (``SoftmaxPolicy``), or with ``theta`` None
     ``probabilities(states)`` (SMILe's mixture) or a function ``states -> actions``
-    (``cartpole_expert``). With probabilities the agent samples a ~ pi(. | s) with ``rng``, or
-    acts greedily when ``rng`` is None.
+    (``cartpole_expert``). With probabilities it samples a ~ pi(. | s) with ``rng``, or acts
+    greedily when ``rng`` is None.
     Book: the learned policy pi_theta of Algorithms 18.1 to 18.3, acting in Gymnasium."""
 
     policy: object  # a policy with probabilities(theta, s) or probabilities(s), or s -> actions
@@ -437,7 +424,7 @@ class GymnasiumAgent:
 @dataclass(frozen=True)
 class Episodes:
     """Gymnasium episodes: ``returns``, ``lengths``, ``terminated``, ``truncated``, (n,) each.
-    Book: not in the book (Gymnasium's own bookkeeping of episodes)."""
+    Book: none (Gymnasium's bookkeeping)."""
 
     returns: np.ndarray
     lengths: np.ndarray
@@ -445,19 +432,14 @@ class Episodes:
     truncated: np.ndarray
     seeds: tuple[int, ...]
 
-    @property
-    def mean_return(self) -> float:
-        return float(self.returns.mean())
+    mean_return = property(lambda self: float(self.returns.mean()))
 
 
 def gymnasium_episodes(env, act: Callable, seeds: Sequence[int], max_steps=None) -> Episodes:
-    """Run one Gymnasium episode per seed (``env.reset(seed=seed)``) under ``act(observation)``.
-    ``env`` is an environment id, an environment from ``gymnasium.make`` or a
-    ``GymnasiumProblem`` (its id, keyword arguments and time limit). An episode ends when
-    Gymnasium says ``terminated`` or ``truncated``; ``max_steps`` stops it earlier (counted as
-    truncated) and is required for an environment without a time limit. The returns are the
-    sums of Gymnasium's rewards.
-    Book: not in the book (the evaluation the Gymnasium world uses)."""
+    """One Gymnasium episode per seed (``env.reset(seed=seed)``) under ``act(observation)``; env:
+    an id, an environment from ``gymnasium.make`` or a ``GymnasiumProblem``. An episode ends when
+    ``terminated`` or ``truncated``; ``max_steps`` stops it earlier (counted as truncated) and is
+    required without a time limit. Returns: sums of Gymnasium's rewards. Book: none."""
     gym = _gymnasium()
     check_callable("act", act)
     seeds = _check_seeds(seeds)
@@ -488,28 +470,22 @@ def gymnasium_episodes(env, act: Callable, seeds: Sequence[int], max_steps=None)
 
 @dataclass(frozen=True)
 class ModelCheck:
-    """How a ``GymnasiumProblem`` agreed with Gymnasium over ``steps`` steps.
-    ``max_state_error`` is the largest absolute difference of the next state; the mismatch
-    counts are steps where the reward or ``terminated`` differed.
-    Book: not in the book."""
+    """How a ``GymnasiumProblem`` agreed with Gymnasium over ``steps`` steps: the largest absolute
+    next-state difference, and the steps where the reward or ``terminated`` differed. Book: none."""
 
     steps: int
     max_state_error: float
     reward_mismatches: int
     termination_mismatches: int
 
-    @property
-    def agrees(self) -> bool:
-        return (self.max_state_error <= 1e-9 and self.reward_mismatches == 0
-                and self.termination_mismatches == 0)
+    agrees = property(lambda self: self.max_state_error <= 1e-9 and self.reward_mismatches == 0
+                      and self.termination_mismatches == 0)
 
 
 def check_against_gymnasium(problem, seeds: Sequence[int], rng, act=None) -> ModelCheck:
-    """Step a real Gymnasium episode per seed and compare every step with ``problem.step``.
-    Before each Gymnasium step the problem steps the environment's exact current state with the
-    same action (``act(states, rng)``, uniformly random by default); the next state, the reward
-    and ``terminated`` are compared. Episodes run to termination or the time limit.
-    Book: not in the book (the check that the vectorized copy is faithful)."""
+    """Step a Gymnasium episode per seed (to termination or the time limit), comparing each step's
+    next state, reward and ``terminated`` with the problem's from the env's exact state and the
+    same action (``act(states, rng)``, uniform by default). Book: none (the copy's check)."""
     if not isinstance(problem, GymnasiumProblem):
         raise TypeError(f"problem must be a GymnasiumProblem, got {type(problem).__name__}")
     seeds, rng = _check_seeds(seeds), check_rng("rng", rng)

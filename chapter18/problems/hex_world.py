@@ -14,15 +14,8 @@ import numpy as np
 from chapter18._validation import check_finite_float, check_probability
 from chapter18.problems.mdp import DiscreteMDP
 
-__all__ = [
-    "ACTION_NAMES",
-    "DIRECTIONS",
-    "STANDARD_HEXES",
-    "STANDARD_SPECIAL",
-    "STRAIGHT_LINE_HEXES",
-    "STRAIGHT_LINE_SPECIAL",
-    "HexWorld",
-]
+__all__ = ["ACTION_NAMES", "DIRECTIONS", "STANDARD_HEXES", "STANDARD_SPECIAL",
+           "STRAIGHT_LINE_HEXES", "STRAIGHT_LINE_SPECIAL", "HexWorld"]
 
 #: Axial offsets of the six actions: E, NE, NW, W, SW, SE.
 DIRECTIONS = np.array([(1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1)])
@@ -70,14 +63,12 @@ def _build(hexes, special, p_intended: float, bump_reward: float):
 
 class HexWorld(DiscreteMDP):
     """The hex world as a ``DiscreteMDP``: T (25, 6, 25), R (25, 6), gamma 0.9 for the standard map.
-
     ``HexWorld()`` is the standard map (24 tiles plus the terminal state);
     ``HexWorld.straight_line()`` the seven-tile line. Starts b: uniform over the tiles. Extra
     attributes: ``hexes`` (axial coordinates in state order), ``coords`` (the same as an array),
     ``special`` (tile -> reward), ``off_map`` (n_tiles, 6): whether each direction leaves the map.
     Book: Appendix F.1 (the book's package has a bug that makes its straight line a copy of the
-    standard map; the seven-tile line is the intent).
-    """
+    standard map; the seven-tile line is the intent)."""
 
     def __init__(self, hexes=STANDARD_HEXES, special=None, p_intended: float = 0.7,
                  bump_reward: float = -1.0, gamma: float = 0.9):
@@ -103,23 +94,17 @@ class HexWorld(DiscreteMDP):
     @classmethod
     def straight_line(cls, gamma: float = 0.9, **kw) -> HexWorld:
         """The straight-line hex world: tiles (0, 0) to (6, 0), +10 at (6, 0), 8 states.
-
-        Book: Appendix F.1 (the straight-line variant).
-        """
+        Book: Appendix F.1 (the straight-line variant)."""
         return cls(STRAIGHT_LINE_HEXES, STRAIGHT_LINE_SPECIAL, gamma=gamma, **kw)
 
     def __repr__(self) -> str:
         return (f"HexWorld({len(self.hexes)} tiles + terminal, special={self.special}, "
                 f"p_intended={self.p_intended}, gamma={self.gamma})")
 
-    @property
-    def terminal(self) -> int:
-        """Index of the absorbing terminal state (the last one)."""
-        return self.n_states - 1
+    terminal = property(lambda self: self.n_states - 1,
+                        doc="Index of the absorbing terminal state (the last one).")
 
-    @property
-    def n_tiles(self) -> int:
-        return len(self.hexes)
+    n_tiles = property(lambda self: len(self.hexes))
 
     def state_index(self, hex_) -> int:
         """The state index of tile (i, j). Book: Appendix F.1 (tiles in axial coordinates)."""
@@ -134,14 +119,11 @@ class HexWorld(DiscreteMDP):
 
     def centers(self) -> np.ndarray:
         """Cartesian centres of the tiles (pointy-top hexagons of unit radius), (n, 2).
-
-        Book: Appendix F.1 (for drawing the map).
-        """
+        Book: Appendix F.1 (for drawing the map)."""
         i, j = self.coords[:, 0], self.coords[:, 1]
         return np.stack([np.sqrt(3.0) * (i + 0.5 * j), 1.5 * j], axis=1)
 
     def tile_features(self) -> np.ndarray:
         """One indicator per tile, the terminal state all zeros, (S, n_tiles): a state-only feature
-        map for maximum entropy IRL. Book: Section 18.5 (features on Appendix F.1's world).
-        """
+        map for maximum entropy IRL. Book: Section 18.5 (features on Appendix F.1's world)."""
         return np.eye(self.n_states, self.n_tiles)

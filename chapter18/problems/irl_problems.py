@@ -37,14 +37,12 @@ def _read_only(*arrays):
 
 class ForkedTrail(DiscreteMDP):
     """A trail of forks: at fork i the hiker takes the forest (action 0) or the lake branch (1).
-
     Each branch has ``branch_length`` cells; fork i's forest branch has its first f_i cells in the
     forest and its lake branch its first l_i cells by the lake (``forks`` lists (f_i, l_i)). The
     branches rejoin at the next fork; after the last one the trail ends in an absorbing state
     without features. Deterministic, starts at the first fork; with gamma = 1 a policy's mu counts
     (forest steps, lakeside steps) over ``trail_length`` steps.
-    Book: none (designed for Figure 18.2, whose caption describes the geometry only).
-    """
+    Book: none (designed for Figure 18.2, whose caption describes the geometry only)."""
 
     def __init__(self, forks=FORKS, branch_length: int = 4, phi_true=FOREST_LAKE_PHI,
                  gamma: float = 1.0):
@@ -74,24 +72,18 @@ class ForkedTrail(DiscreteMDP):
         return (f"ForkedTrail(forks={self.forks}, branch_length={self.branch_length}, "
                 f"gamma={self.gamma})")
 
-    @property
-    def trail_length(self) -> int:
-        """Steps from the first fork to the end: the rollout depth d that covers the trail."""
-        return len(self.forks) * (self.branch_length + 1)
+    trail_length = property(lambda self: len(self.forks) * (self.branch_length + 1),
+                            doc="Steps from the first fork to the end: the depth d covering it.")
 
     def beta(self, states, actions) -> np.ndarray:
         """(in the forest, by the lake) of each state, (n, 2); binary; the action is not used.
-
-        Book: the binary features beta(s, a) of Section 18.4 (Figure 18.2's problem).
-        """
+        Book: the binary features beta(s, a) of Section 18.4 (Figure 18.2's problem)."""
         return self.state_features[check_pairs(states, actions, self.n_states, self.n_actions)[0]]
 
     def fork_policy(self, choices) -> np.ndarray:
         """The deterministic policy (S, 2) that takes branch ``choices[i]`` (0 forest, 1 lake) at
         fork i.
-
-        Book: none (a deterministic policy on Figure 18.2's trail).
-        """
+        Book: none (a deterministic policy on Figure 18.2's trail)."""
         c = np.asarray(choices)
         if c.shape != (len(self.forks),) or not np.isin(c, (0, 1)).all():
             n = len(self.forks)
@@ -102,8 +94,7 @@ class ForkedTrail(DiscreteMDP):
 
     def all_fork_policies_mu(self) -> np.ndarray:
         """mu of all 2^n deterministic fork choices, (2^n, 2): their convex hull is every
-        policy's reachable set. Book: Figure 18.2 (the feature expectations policies can reach).
-        """
+        policy's reachable set. Book: Figure 18.2 (the feature expectations policies can reach)."""
         n = len(self.forks)
         F = np.repeat(self.state_features[:, None, :], 2, axis=1)
         choices = (np.arange(2**n)[:, None] >> np.arange(n)) & 1
@@ -118,14 +109,12 @@ LANE_ACTIONS = ("keep lane", "change left", "change right")
 
 class LaneChange(DiscreteMDP):
     """A road with ``n_lanes`` lanes (0 = leftmost) and a slow truck in the middle lane.
-
     Actions: keep lane, change left, change right (a change off the road keeps the lane).
     Deterministic, starts uniform over the lanes. Binary features beta(s, a): "open road ahead"
     (not the truck's lane) and "no lane change". Road and features are mirror-symmetric, so
     ``right_only`` and ``left_only`` have equal mu. The default phi_true (0.8, 0.6) makes
     leaving the truck's lane worth one lane change.
-    Book: Exercise 18.3 (the left-only and right-only lane changers of its solution).
-    """
+    Book: Exercise 18.3 (the left-only and right-only lane changers of its solution)."""
 
     def __init__(self, n_lanes: int = 3, phi_true=(0.8, 0.6), gamma: float = 0.9):
         n = check_positive_int("n_lanes", n_lanes)
@@ -149,9 +138,7 @@ class LaneChange(DiscreteMDP):
 
     def beta(self, states, actions) -> np.ndarray:
         """(open road ahead, no lane change) of each pair, (n, 2); binary.
-
-        Book: Exercise 18.3 (its two binary features).
-        """
+        Book: Exercise 18.3 (its two binary features)."""
         return self.feature_tensor[check_pairs(states, actions, self.n_states, self.n_actions)]
 
     def _one_way(self, action: int) -> np.ndarray:
@@ -161,23 +148,17 @@ class LaneChange(DiscreteMDP):
 
     def right_only(self) -> np.ndarray:
         """Leave the truck's lane to the right, else keep the lane: policy table (S, 3).
-
-        Book: Exercise 18.3 (the right-only lane changer).
-        """
+        Book: Exercise 18.3 (the right-only lane changer)."""
         return self._one_way(2)
 
     def left_only(self) -> np.ndarray:
         """Leave the truck's lane to the left, else keep the lane: policy table (S, 3).
-
-        Book: Exercise 18.3 (the left-only lane changer).
-        """
+        Book: Exercise 18.3 (the left-only lane changer)."""
         return self._one_way(1)
 
     def lane_change_counts(self, pi, depth: int) -> dict[str, float]:
         """Expected discounted numbers of left and right lane changes within ``depth`` steps.
-
-        Book: Exercise 18.3 (where the two policies differ although their mu agree).
-        """
+        Book: Exercise 18.3 (where the two policies differ although their mu agree)."""
         x_pi = self.discounted_visitation(pi, depth=depth)[:, None] * np.asarray(pi)
         lanes = np.arange(self.n_states)
         right = lanes < self.n_states - 1
@@ -191,14 +172,12 @@ HEX_MARGIN_FEATURE_NAMES = ("on the +10 tile", "on the +5 tile", "not on the -10
 
 def hex_margin_features(world):
     """Binary features beta(s, a) of a ``HexWorld`` for maximum margin IRL: a callable -> (n, 4).
-
     Columns (``HEX_MARGIN_FEATURE_NAMES``): on the +10 tile; on the +5 tile; NOT on the -10 tile;
     the intended move stays on the map. The last two are complements, also 1 in the terminal
     state, so that the expert pursues every feature and the book's phi >= 0 can still express
     "avoid the -10 tile" and "avoid the walls" (a reward constant over all states changes no
     policy).
-    Book: Section 18.4 on the hex world of Appendix F.1 (the book gives no features for it).
-    """
+    Book: Section 18.4 on the hex world of Appendix F.1 (the book gives no features for it)."""
     if not isinstance(world, HexWorld):
         raise TypeError(f"world must be a HexWorld, got {type(world).__name__}")
     F = np.zeros((world.n_states, world.n_actions, 4))

@@ -1,14 +1,11 @@
 """Discrete MDPs: the dynamic programs the book's IRL code (Algorithms 18.5, 18.6) assumes.
 
-- T of shape (S, A, S) with T[s, a, s'] = T(s' | s, a), or a ``scipy.sparse`` (S*A, S) matrix
-  whose row s*A + a is T(. | s, a) (grids of 10^4 and more states); both give the same numbers.
-- R of shape (S, A), or (S,) for a reward of the state only.
-- Policies are tables pi[s, a] = pi(a | s) of shape (S, A), or time-indexed (H, S, A).
-
-Dynamic programs are vectorized over states; Python loops run over iterations or time steps.
-The module functions ``soft_value_iteration`` and ``occupancy_measures`` follow the conventions
-of Ziebart's 2010 thesis (maximum causal entropy; the ``imitation`` library's tabular MCE IRL
-uses the same shapes): time first, T indexed [s, a, s'], the occupancy not normalized.
+T is (S, A, S) with T[s, a, s'] = T(s' | s, a), or a ``scipy.sparse`` (S*A, S) matrix whose row
+s*A + a is T(. | s, a) (grids of 10^4 and more states; the same numbers); R is (S, A) or (S,);
+policies are tables pi[s, a] = pi(a | s), (S, A), or time-indexed (H, S, A). Dynamic programs are
+vectorized over states (loops run over iterations or time steps). ``soft_value_iteration`` and
+``occupancy_measures`` follow Ziebart's 2010 thesis (maximum causal entropy; the ``imitation``
+library's tabular MCE IRL has the same shapes): time first, T[s, a, s'], occupancy unnormalized.
 """
 
 from __future__ import annotations
@@ -111,6 +108,15 @@ def check_pairs(states, actions, n_states: int, n_actions: int) -> tuple[np.ndar
     return s, a
 
 
+def _indices(name: str, value, n: int) -> np.ndarray:
+    arr = np.asarray(value)
+    if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{name} must be a 1-d array of integer indices")
+    if arr.size and (arr.min() < 0 or arr.max() >= n):
+        raise ValueError(f"{name} must lie in {{0, ..., {n - 1}}}")
+    return arr.astype(np.int64, copy=False)
+
+
 def _logsumexp_rows(Q: np.ndarray, shift: bool = True) -> np.ndarray:
     # lean log-sum-exp over the last axis (scipy's call overhead dominates a 28-state sweep);
     # the max shift (a slow reduction over a short axis) is skipped where _needs_shift allows
@@ -140,9 +146,7 @@ def _soft_backward(T2, R: np.ndarray, gamma: float, horizon: int, S: int, A: int
 
 def forward(T2t, pi: np.ndarray, b: np.ndarray, steps: int, scale: float = 1.0) -> np.ndarray:
     """Rows D_0 = b, D_{t+1} = scale * sum_{s,a} D_t(s) pi_t(a|s) T(.|s,a); (steps+1, S).
-
-    ``T2t``: T2 transposed, (S, S*A), dense or CSR; ``pi``: (S, A) or (>= steps, S, A).
-    """
+    ``T2t``: T2 transposed, (S, S*A), dense or CSR; ``pi``: (S, A) or (>= steps, S, A)."""
     D = np.empty((steps + 1, b.shape[0]))
     D[0] = b
     for t in range(steps):
@@ -156,12 +160,10 @@ def _transpose(T2):
 
 
 def soft_value_iteration(T, R, gamma, horizon):
-    """Finite-horizon soft value iteration in log space: (V, Q, pi), (H, S), (H, S, A), (H, S, A).
-
+    """Finite-horizon soft value iteration in log space: (V, Q, pi), (H, S), (H, S, A), (H, S, A):
     Q_t(s, a) = R(s, a) + gamma sum_s' T(s' | s, a) V_{t+1}(s'), Q_{H-1} = R (no continuation),
     V_t = logsumexp_a Q_t, pi_t(a | s) = exp(Q_t - V_t), the time-indexed maximum causal entropy
-    policy. T: (S, A, S) or scipy.sparse (S*A, S); R: (S, A) or (S,). Conventions: Ziebart's 2010
-    thesis (the ``imitation`` library's tabular MCE IRL uses the same shapes).
+    policy. T: (S, A, S) or sparse (S*A, S); R: (S, A) or (S,); conventions: the module's.
     Book: Section 18.5 (the RL step of Algorithm 18.6, finite-horizon causal entropy form)."""
     T2, S, A = check_transition(T)
     R = _check_reward(R, S, A)
@@ -170,8 +172,7 @@ def soft_value_iteration(T, R, gamma, horizon):
 
 
 def occupancy_measures(T, pi, b, gamma):
-    """State occupancy of a time-indexed policy pi (H, S, A): (D, D_cum), D (H+1, S), D_cum (S,).
-
+    """State occupancy of a time-indexed policy pi (H, S, A): (D, D_cum), D (H+1, S), D_cum (S,):
     D_0 = b, D_{t+1}(s') = sum_{s,a} D_t(s) pi_t(a | s) T(s' | s, a) for t < H (the last row is
     the state after the last action); D_cum = sum_{t=0}^{H} gamma^t D_t, not normalized (it sums
     to H+1 when gamma = 1). Conventions: Ziebart's 2010 thesis, as ``soft_value_iteration``.
@@ -201,8 +202,8 @@ def greedy_policy(Q, atol: float = 1e-9) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TabularPolicy:
-    """A policy whose parameter theta is its table theta[s, a] = pi(a | s), (S, A); calling it
-    samples an action per state (pi(theta, s)), ``probability`` is P_pi(theta, a, s).
+    """A policy whose parameter is its table theta[s, a] = pi(a | s), (S, A); calling it samples
+    an action per state (pi(theta, s)), ``probability`` is P_pi(theta, a, s).
     Book: the parameterized policy pi(theta, s) of Algorithms 18.4 to 18.6 (discrete problems)."""
 
     n_states: int  # |S|
@@ -225,29 +226,20 @@ class TabularPolicy:
         """The uniformly random policy. Book: a starting theta for Algorithms 18.5 and 18.6."""
         return np.full((self.n_states, self.n_actions), 1.0 / self.n_actions)
 
-    def _states(self, states) -> np.ndarray:
-        s = np.asarray(states)
-        if not np.issubdtype(s.dtype, np.integer) or s.ndim != 1:
-            raise ValueError("states must be a 1-d array of integer state indices")
-        if s.size and (s.min() < 0 or s.max() >= self.n_states):
-            raise ValueError(f"states must lie in {{0, ..., {self.n_states - 1}}}")
-        return s
-
     def __call__(self, theta, states, rng: np.random.Generator) -> np.ndarray:
         """a ~ pi(. | s) for each state index, shape (n,)."""
         P = self.table(theta)
         rng = check_rng("rng", rng)
-        return sample_rows(P[self._states(states)], rng)
+        return sample_rows(P[_indices("states", states, self.n_states)], rng)
 
     def probability(self, theta, actions, states) -> np.ndarray:
         """P_pi(theta, a, s) = theta[s, a] for arrays of actions and states, (n,).
         Book: P_pi(theta, a, s) of Algorithm 18.6."""
         P = self.table(theta)
-        s, a = self._states(states), np.asarray(actions)
-        if a.shape != s.shape or not np.issubdtype(a.dtype, np.integer):
+        s = _indices("states", states, self.n_states)
+        a = _indices("actions", actions, self.n_actions)
+        if a.shape != s.shape:
             raise ValueError("actions must be integer action indices, one per state")
-        if a.size and (a.min() < 0 or a.max() >= self.n_actions):
-            raise ValueError(f"actions must lie in {{0, ..., {self.n_actions - 1}}}")
         return P[s, a]
 
 
@@ -271,8 +263,7 @@ def feature_table(beta: Callable, n_states: int, n_actions: int, n_features: int
 
 @dataclass(frozen=True)
 class DiscreteTrajectories:
-    """m trajectories of depth d on a discrete MDP (fixed length: absorbing states repeat).
-
+    """m trajectories of depth d on a discrete MDP (fixed length: absorbing states repeat):
     ``states`` (m, d+1): s_1 ... s_{d+1}; ``actions`` (m, d); ``rewards`` (m, d): R(s_k, a_k).
     Book: the trajectories tau of Sections 18.4 and 18.5 (the data set D of Algorithm 18.6)."""
 
@@ -294,13 +285,8 @@ class DiscreteTrajectories:
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
-    @property
-    def m(self) -> int:
-        return int(self.actions.shape[0])
-
-    @property
-    def d(self) -> int:
-        return int(self.actions.shape[1])
+    m = property(lambda self: int(self.actions.shape[0]))
+    d = property(lambda self: int(self.actions.shape[1]))
 
     def __len__(self) -> int:
         return self.m
@@ -310,15 +296,13 @@ class DiscreteTrajectories:
         return self.states[:, :-1], self.actions
 
     def discounted_returns(self, gamma: float) -> np.ndarray:
-        """sum_k gamma^(k-1) R(s_k, a_k) of each trajectory, (m,).
-        Book: Eq. 18.9's discounted trajectory reward."""
+        """sum_k gamma^(k-1) R(s_k, a_k) per trajectory, (m,). Book: Eq. 18.9's reward."""
         return self.rewards @ (check_gamma(gamma) ** np.arange(self.d))
 
 
 @dataclass(frozen=True, eq=False)
 class DiscreteMDP:
-    """A finite MDP (T, R, gamma) with initial state distribution b, and its dynamic programs.
-
+    """A finite MDP (T, R, gamma) with initial state distribution b, and its dynamic programs:
     T is (S, A, S) or scipy.sparse (S*A, S) (row s*A + a); R is (S, A) or (S,); b defaults to
     uniform. Methods that take a reward accept ``R=`` to use another one (the IRL inner loop
     solves the same dynamics under many rewards).
@@ -341,22 +325,10 @@ class DiscreteMDP:
                             ("gamma", gamma), ("b", b), ("_T2", T2), ("_S", S), ("_A", A)):
             object.__setattr__(self, name, value)
 
-    @property
-    def n_states(self) -> int:
-        return self._S
-
-    @property
-    def n_actions(self) -> int:
-        return self._A
-
-    @property
-    def is_sparse(self) -> bool:
-        return sp.issparse(self._T2)
-
-    @property
-    def transition_matrix(self):
-        """T as the (S*A, S) matrix (dense view or CSR), row s*A + a = T(. | s, a)."""
-        return self._T2
+    n_states = property(lambda self: self._S)
+    n_actions = property(lambda self: self._A)
+    is_sparse = property(lambda self: sp.issparse(self._T2))
+    transition_matrix = property(lambda self: self._T2)  # (S*A, S), dense view or CSR
 
     @cached_property
     def transition_matrix_t(self):
@@ -368,19 +340,16 @@ class DiscreteMDP:
         return self._T2 if self.is_sparse else sp.csr_array(self._T2)
 
     def dense_T(self) -> np.ndarray:
-        """T as a dense (S, A, S) array (for small problems and tests).
-        Book: the transition model T of Chapter 7's MDP."""
+        """T as a dense (S, A, S) array (small problems, tests). Book: Chapter 7's T."""
         T2 = self._T2.toarray() if self.is_sparse else self._T2
         return np.asarray(T2).reshape(self._S, self._A, self._S)
 
     def to_sparse(self) -> DiscreteMDP:
-        """The same MDP with T stored as a sparse (S*A, S) matrix.
-        Book: Chapter 7's MDP (the sparse storage is this project's, for large grids)."""
+        """The same MDP with T stored sparse (S*A, S). Book: Chapter 7's MDP (sparse: ours)."""
         return DiscreteMDP(sp.csr_array(self._T2), self.R, self.gamma, self.b)
 
     def to_dense(self) -> DiscreteMDP:
-        """The same MDP with a dense (S, A, S) T.
-        Book: Chapter 7's MDP with T as an (S, A, S) array."""
+        """The same MDP with a dense (S, A, S) T. Book: Chapter 7's MDP."""
         return DiscreteMDP(self.dense_T(), self.R, self.gamma, self.b)
 
     def with_reward(self, R) -> DiscreteMDP:
@@ -434,7 +403,6 @@ class DiscreteMDP:
     def value_iteration(self, R=None, horizon: int | None = None, tol: float = 1e-10,
                         k_max: int = 100_000):
         """Optimal values (V, Q): infinite horizon to ``tol``, or ``horizon`` steps.
-
         Infinite horizon: V <- max_a Q until max |dV| < tol (V (S,), Q (S, A)); with gamma = 1
         this needs every policy to end in zero-reward absorbing states (ValueError if the sweeps
         do not converge). Finite horizon H: V (H, S) and Q (H, S, A), Q_{H-1} = R.
@@ -481,11 +449,10 @@ class DiscreteMDP:
 
     def soft_value_iteration(self, R=None, horizon: int | None = None, tol: float = 1e-10,
                              k_max: int = 100_000):
-        """Soft (maximum entropy) value iteration in log space: (V, Q, pi).
-
-        ``horizon`` given: the module function ``soft_value_iteration`` (time-indexed outputs).
-        ``horizon=None``: the fixed point V = logsumexp_a (R + gamma T V) (gamma < 1), V (S,),
-        Q (S, A) and the stationary soft-optimal policy pi = exp(Q - V) (S, A).
+        """Soft (maximum entropy) value iteration in log space: (V, Q, pi). ``horizon`` given: the
+        module function ``soft_value_iteration`` (time-indexed). ``horizon=None``: the fixed point
+        V = logsumexp_a (R + gamma T V) (gamma < 1), V (S,), Q (S, A) and the stationary
+        soft-optimal policy pi = exp(Q - V) (S, A).
         Book: the RL step of Algorithm 18.6 (Section 18.5 asks for the soft-optimal policy)."""
         R, (S, A), g = self._reward(R), (self._S, self._A), self.gamma
         if horizon is not None:
@@ -506,9 +473,7 @@ class DiscreteMDP:
     # -- visitation
     def state_visitations(self, pi, steps: int, b=None) -> np.ndarray:
         """Undiscounted state distributions D_0 = b, ..., D_steps, (steps+1, S); pi (S, A) or
-        time-indexed (>= steps, S, A).
-
-        Book: the forward recursion of Eq. 18.18 without the discount."""
+        time-indexed (>= steps, S, A). Book: Eq. 18.18's forward recursion, undiscounted."""
         steps = check_nonnegative_int("steps", steps)
         pi = self._policy(pi)
         if pi.ndim == 3 and pi.shape[0] < steps:
@@ -526,7 +491,6 @@ class DiscreteMDP:
 
     def discounted_visitation(self, pi, b=None, depth: int | None = None) -> np.ndarray:
         """Exact discounted visitation x(s) = sum_k gamma^k P(s_k = s), not normalized, (S,).
-
         ``depth`` d: the sum over k = 0..d-1 (the states a depth-d rollout acts in); None: the
         infinite sum, solving (I - gamma P_pi^T) x = b (gamma < 1).
         Book: Eq. 18.18 (the dynamic-programming alternative to rollouts in Section 18.5)."""
@@ -543,7 +507,6 @@ class DiscreteMDP:
 
     def feature_expectations(self, pi, F, b=None, depth: int | None = None) -> np.ndarray:
         """Exact mu_pi = E[sum_k gamma^(k-1) beta(s_k, a_k)] by dynamic programming, shape (k,).
-
         ``F``: beta(s, a) tabulated, (S, A, k) (``feature_table``); ``depth`` d matches a rollout
         of depth d, None the infinite horizon.
         Book: Eqs. 18.2 to 18.5, computed exactly instead of by Algorithm 18.4's rollouts."""
@@ -563,8 +526,8 @@ class DiscreteMDP:
         """s' ~ T(. | s, a) for arrays of states and actions (n,), vectorized.
         Book: s' ~ T(. | s, a), as the rollouts of Algorithm 18.4 sample it."""
         rng = check_rng("rng", rng)
-        s = self._check_indices("states", states, self._S)
-        a = self._check_indices("actions", actions, self._A)
+        s = _indices("states", states, self._S)
+        a = _indices("actions", actions, self._A)
         if a.shape != s.shape:
             raise ValueError("actions must have one entry per state")
         return self._sample_next(s, a, rng)
@@ -584,15 +547,6 @@ class DiscreteMDP:
         k = np.clip(np.searchsorted(cum, target, side="right"), start, stop - 1)
         return T.indices[k].astype(np.int64)
 
-    @staticmethod
-    def _check_indices(name: str, value, n: int) -> np.ndarray:
-        arr = np.asarray(value)
-        if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.integer):
-            raise ValueError(f"{name} must be a 1-d array of integer indices")
-        if arr.size and (arr.min() < 0 or arr.max() >= n):
-            raise ValueError(f"{name} must lie in {{0, ..., {n - 1}}}")
-        return arr.astype(np.int64, copy=False)
-
     def sample_starts(self, m: int, rng: np.random.Generator, b=None) -> np.ndarray:
         """m start states s ~ b, shape (m,). Book: s ~ b, the start of Algorithm 18.4's rollouts."""
         m = check_positive_int("m", m)
@@ -603,7 +557,6 @@ class DiscreteMDP:
     def sample_trajectories(self, policy, m: int, d: int, rng: np.random.Generator, b=None,
                             starts=None) -> DiscreteTrajectories:
         """m trajectories of depth d under ``policy``, advanced together as one batch.
-
         ``policy``: a table (S, A), a time-indexed table (>= d, S, A), or ``act(states, rng) ->
         actions`` on integer state arrays. Starts: ``starts`` (m,) if given, else s ~ b.
         Book: the rollouts (simulate) of Algorithm 18.4, on a discrete problem."""
@@ -612,7 +565,7 @@ class DiscreteMDP:
         if starts is None:
             s = self.sample_starts(m, rng, b)
         else:
-            s = self._check_indices("starts", starts, self._S)
+            s = _indices("starts", starts, self._S)
             if s.shape[0] != m:
                 raise ValueError(f"starts must hold m = {m} states, got {s.shape[0]}")
         table = None if callable(policy) else self._policy(policy, "policy")
@@ -624,7 +577,7 @@ class DiscreteMDP:
         states[:, 0] = s
         for t in range(d):
             if table is None:
-                a = self._check_indices("policy(states, rng)", policy(s, rng), self._A)
+                a = _indices("policy(states, rng)", policy(s, rng), self._A)
                 if a.shape != s.shape:
                     raise ValueError("policy(states, rng) must return one action per state")
             else:
@@ -637,7 +590,6 @@ class DiscreteMDP:
 @dataclass(frozen=True)
 class DynamicProgrammingRL:
     """The RL step for a linear reward R_phi(s, a) = phi . beta(s, a), solved exactly.
-
     ``RL(phi, policy, theta)`` returns the new policy table: greedy optimal (``soft=False``;
     Algorithm 18.5) or soft-optimal (``soft=True``; Algorithm 18.6), stationary (S, A), or
     time-indexed (H, S, A) with ``horizon=H``. ``policy`` and ``theta`` complete the book's

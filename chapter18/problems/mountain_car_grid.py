@@ -1,14 +1,13 @@
 """The mountain car as a discrete MDP, so that the IRL methods (Sections 18.4, 18.5) run on it.
 
 ``MountainCarGrid``: ``n_x`` x ``n_v`` cells over x in [-1.2, 0.6), v in [-0.07, 0.07] (state
-``i * n_v + j``) and an absorbing goal state ``n_x * n_v`` that every step reaching x >= 0.6 enters
-(reward 0 there, -1 elsewhere). T by Ulam's method: each cell's ``n_sub``^2 evenly spaced points
-take the car's deterministic step per action, T(s' | s, a) = the fraction landing in s' (with
-``noise_std`` > 0 the step noise is integrated by 3 x 3 Gauss-Hermite quadrature); sparse (S*A, S).
-``gamma`` = 0.99: with the car's gamma = 1 value iteration need not converge on the grid (cells can
-trap the car); with a constant cost per step discounting keeps "fewer steps is better". b: the
-valley start. A grid policy acts in the car by look-up (``grid_act``); a mixture of grid policies
-follows one component per rollout (``rollout_mixture``), as Eq. 18.7 means it.
+``i * n_v + j``) and an absorbing goal state ``n_x * n_v`` entered on reaching x >= 0.6 (reward 0
+there, -1 elsewhere). T by Ulam's method, sparse (S*A, S): each cell's ``n_sub``^2 evenly spaced
+points take the car's step per action, T(s' | s, a) = the fraction landing in s' (``noise_std`` >
+0: the noise integrated by 3 x 3 Gauss-Hermite quadrature). ``gamma`` = 0.99: with gamma = 1
+value iteration need not converge on the grid (cells can trap the car); a constant cost per step
+keeps "fewer steps is better". b: the valley start. A grid policy acts in the car by look-up
+(``grid_act``); a mixture follows one component per rollout (``rollout_mixture``), as Eq. 18.7.
 """
 
 from __future__ import annotations
@@ -31,7 +30,7 @@ from chapter18._validation import (
 from chapter18.data.rollouts import TaggedProblem, Trajectories, rollout, sample_starts
 from chapter18.problems.binning import StateBinning
 from chapter18.problems.mdp import DiscreteMDP, DiscreteTrajectories
-from chapter18.problems.mountain_car import MountainCar, mountain_car_expert
+from chapter18.problems.mountain_car import MountainCar
 from chapter18.sampling import sample_from_cdf
 
 __all__ = ["MountainCarGrid", "grid_act", "rollout_assigned", "rollout_mixture"]
@@ -44,22 +43,21 @@ HERMITE_WEIGHTS = np.array([1.0, 4.0, 1.0]) / 6.0
 def _check_table(table, S: int, A: int) -> np.ndarray:
     P = check_array("table", table)
     if P.shape != (S, A) or P.min() < 0 or np.abs(P.sum(axis=1) - 1.0).max() > 1e-8:
-        raise ValueError(f"table must be a policy table of shape ({S}, {A}) with non-negative rows summing to 1")
+        raise ValueError(f"table must be a policy table of shape ({S}, {A}) with non-negative "
+                         "rows summing to 1")
     return P
 
 
 @dataclass(frozen=True, eq=False)
 class MountainCarGrid:
     """The car in ``n_x * n_v`` cells plus an absorbing goal state; ``mdp`` is the ``DiscreteMDP``.
-
     Book: appendix F.4's car, discretized for Algorithms 18.5 and 18.6 (the book runs its IRL
-    examples on discrete problems only; the discretization is this project's).
-    """
+    examples on discrete problems only; the discretization is this project's)."""
 
     n_x: int = 30  # position bins over [x_min, goal)
     n_v: int = 31  # speed bins over [v_min, v_max] (odd: v = 0 is a cell centre)
     n_sub: int = 4  # sample points per cell along each axis (Ulam's method)
-    noise_std: float = 0.0  # std of the Gaussian step noise integrated into T (0: the deterministic step)
+    noise_std: float = 0.0  # std of the Gaussian step noise integrated into T (0: deterministic)
     gamma: float = 0.99  # discount of the discrete problem
     car: MountainCar = field(default_factory=MountainCar)  # the continuous problem
     n_actions = 3
@@ -79,23 +77,24 @@ class MountainCarGrid:
     goal_state = property(lambda self: self.n_cells)
     cell_size = property(lambda self: ((self.car.goal - self.car.x_min) / self.n_x,
                                        (self.car.v_max - self.car.v_min) / self.n_v))
-    binning = cached_property(lambda self: StateBinning((self.car.x_min, self.car.v_min), (self.car.goal, self.car.v_max),
-                                                        (self.n_x, self.n_v)))  # the cells
-    centers = cached_property(lambda self: self.binning.centers())  # (n_cells, 2), in state-index order
+    binning = cached_property(lambda self: StateBinning(  # the cells
+        (self.car.x_min, self.car.v_min), (self.car.goal, self.car.v_max), (self.n_x, self.n_v)))
+    centers = cached_property(lambda self: self.binning.centers())  # (n_cells, 2), by state index
 
     def cells(self, states) -> np.ndarray:
-        """State indices (n,) of states (n, 2), the goal state at the goal. Book: none (the grid's map)."""
+        """State indices (n,) of states (n, 2), the goal state at the goal. Book: none."""
         s = check_states("states", states, 2)
         idx = self.binning.index(s) if s.shape[0] else np.zeros(0, dtype=np.int64)
         return np.where(self.car.is_terminal(s), self.goal_state, idx).astype(np.int64)
 
     def cell_distribution(self, states) -> np.ndarray:
-        """The empirical distribution of sample states over the grid, (S,). Book: a start distribution b."""
-        counts = np.bincount(self.cells(check_states("states", states, 2, nonempty=True)), minlength=self.n_states)
+        """The empirical distribution of states over the grid, (S,). Book: a start b."""
+        s = check_states("states", states, 2, nonempty=True)
+        counts = np.bincount(self.cells(s), minlength=self.n_states)
         return counts / counts.sum()
 
     def valley_distribution(self, n: int = 1000) -> np.ndarray:
-        """x ~ U(-0.6, -0.4), v = 0 from n evenly spaced x, (S,). Book: the start of Examples 18.3, 18.4."""
+        """x ~ U(-0.6, -0.4), v = 0 from n evenly spaced x, (S,). Book: Examples 18.3, 18.4."""
         x = -0.6 + 0.2 * (np.arange(check_positive_int("n", n)) + 0.5) / n
         return self.cell_distribution(np.column_stack([x, np.zeros(n)]))
 
@@ -125,7 +124,7 @@ class MountainCarGrid:
         rows, cols, vals = [], [], []
         for a in range(A):  # each action, vectorized over all points
             after = c.step(points, np.full(len(points), a))
-            for shift, w in zip(shifts, weights):
+            for shift, w in zip(shifts, weights, strict=True):
                 y = np.clip(after + shift, [c.x_min, c.v_min], [c.x_max, c.v_max])
                 rows.append(source * A + a)
                 cols.append(self.cells(y))
@@ -134,7 +133,8 @@ class MountainCarGrid:
         rows.append(g * A + np.arange(A))  # the goal absorbs
         cols.append(np.full(A, g))
         vals.append(np.ones(A))
-        T = sp.coo_array((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(S * A, S))
+        ij = (np.concatenate(rows), np.concatenate(cols))
+        T = sp.coo_array((np.concatenate(vals), ij), shape=(S * A, S))
         return T.tocsr()  # points landing in the same cell add up
 
     @cached_property
@@ -145,7 +145,8 @@ class MountainCarGrid:
     @cached_property
     def mdp(self) -> DiscreteMDP:
         """The discrete problem. Book: the problem 𝒫 of Algorithms 18.4 to 18.6, for the car."""
-        return DiscreteMDP(self.transition_matrix, self.reward, self.gamma, self.valley_distribution())
+        b = self.valley_distribution()
+        return DiscreteMDP(self.transition_matrix, self.reward, self.gamma, b)
 
     def optimal_policy(self, R=None) -> np.ndarray:
         """The greedy optimal table (S, A) for R (default -1 per step). Book: Algorithm 7.8."""
@@ -155,16 +156,19 @@ class MountainCarGrid:
         """E[steps to the goal] of a policy table on the GRID from b (default: the valley), horizon
         capped. Book: the forward recursion of Eq. 18.18, undiscounted, read at the goal state."""
         horizon = check_positive_int("horizon", horizon)
-        D = self.mdp.state_visitations(_check_table(table, self.n_states, self.n_actions), horizon - 1, b)
+        P = _check_table(table, self.n_states, self.n_actions)
+        D = self.mdp.state_visitations(P, horizon - 1, b)
         return float((1.0 - D[:, self.goal_state]).sum())
 
-    def trajectories(self, tau: Trajectories, d: int | None = None, fill_action: int = 1) -> DiscreteTrajectories:
+    def trajectories(self, tau: Trajectories, d: int | None = None,
+                     fill_action: int = 1) -> DiscreteTrajectories:
         """Rollouts as grid trajectories of their first d steps, the goal state (action
         ``fill_action``) after one ended. Book: the demonstrations D of Algorithms 18.5 and 18.6."""
         if not isinstance(tau, Trajectories):
             raise TypeError("tau must be Trajectories (e.g. from chapter18.rollout)")
         if isinstance(fill_action, bool) or fill_action not in (0, 1, 2):
-            raise ValueError(f"fill_action must be an action index in {{0, 1, 2}}, got {fill_action!r}")
+            raise ValueError(f"fill_action must be an action index in {{0, 1, 2}}, got "
+                             f"{fill_action!r}")
         d = tau.d if d is None else check_positive_int("d", d)
         if d > tau.d:
             raise ValueError(f"d must be at most the rollouts' depth {tau.d}, got {d}")
@@ -175,9 +179,9 @@ class MountainCarGrid:
     def tile_features(self, n_tiles_x: int = 6, n_tiles_v: int = 6) -> Callable:
         """Binary features beta(states, actions) -> (n, n_tiles_x * n_tiles_v + 1): which coarse
         tile of the (x, v) box a cell lies in (one-hot), and "at the goal" (the last column).
-        Book: binary features beta(s, a) as Section 18.4 asks; the tiling is this project's.
-        """
-        tx, tv = check_positive_int("n_tiles_x", n_tiles_x), check_positive_int("n_tiles_v", n_tiles_v)
+        Book: binary features beta(s, a) as Section 18.4 asks; the tiling is this project's."""
+        tx = check_positive_int("n_tiles_x", n_tiles_x)
+        tv = check_positive_int("n_tiles_v", n_tiles_v)
         tiles = StateBinning(self.binning.low, self.binning.high, (tx, tv)).index(self.centers)
         F = np.zeros((self.n_states, tx * tv + 1))
         F[np.arange(self.n_cells), tiles] = 1.0
@@ -195,13 +199,15 @@ class MountainCarGrid:
         return beta
 
 
-def grid_act(grid: MountainCarGrid, table) -> Callable[[np.ndarray, np.random.Generator], np.ndarray]:
+def grid_act(grid: MountainCarGrid,
+             table) -> Callable[[np.ndarray, np.random.Generator], np.ndarray]:
     """A grid policy table (S, A) as an ``act(states, rng)`` for the car: state -> cell -> a sample
-    of that row. Book: acting with a policy found on the discretized problem (Algorithms 18.5, 18.6)."""
+    of that row. Book: acting with a policy of the discretized problem (Algorithms 18.5, 18.6)."""
     if not isinstance(grid, MountainCarGrid):
         raise TypeError("grid must be a MountainCarGrid")
-    cdf, binning = np.cumsum(_check_table(table, grid.n_states, grid.n_actions), axis=1), grid.binning
-    return lambda states, rng: sample_from_cdf(cdf[binning.index(states)], rng)  # never called at the goal
+    cdf = np.cumsum(_check_table(table, grid.n_states, grid.n_actions), axis=1)
+    binning = grid.binning  # never called at the goal
+    return lambda states, rng: sample_from_cdf(cdf[binning.index(states)], rng)
 
 
 def _check_acts(acts) -> list:
@@ -220,7 +226,8 @@ def rollout_assigned(problem, acts: Sequence[Callable], assignment, starts, d: i
     idx = np.asarray(assignment)
     if (idx.shape != (len(s0),) or not np.issubdtype(idx.dtype, np.integer) or idx.min() < 0
             or idx.max() >= len(acts)):
-        raise ValueError(f"assignment must hold one policy index in {{0, ..., {len(acts) - 1}}} per start state")
+        raise ValueError(f"assignment must hold one policy index in {{0, ..., {len(acts) - 1}}} "
+                         "per start state")
 
     def act(states, rng_):
         tag, s = states[:, -1].astype(np.int64), states[:, :-1]
@@ -229,7 +236,8 @@ def rollout_assigned(problem, acts: Sequence[Callable], assignment, starts, d: i
             out[tag == i] = acts[i](s[tag == i], rng_)
         return out
 
-    tau = rollout(TaggedProblem(problem), act, np.column_stack([s0, idx.astype(float)]), len(s0), d, rng, noisy=noisy)
+    tagged = np.column_stack([s0, idx.astype(float)])
+    tau = rollout(TaggedProblem(problem), act, tagged, len(s0), d, rng, noisy=noisy)
     return Trajectories(tau.states[:, :, :-1], tau.actions, tau.active, tau.rewards)
 
 
@@ -243,5 +251,5 @@ def rollout_mixture(problem, acts: Sequence[Callable], lam, b, m: int, d: int,
     if lam.min() < 0 or abs(lam.sum() - 1.0) > 1e-8:
         raise ValueError("lam must be mixture weights: non-negative, summing to 1, one per policy")
     starts = sample_starts(b, rng, m, int(problem.state_dim))
-    return rollout_assigned(problem, acts, sample_from_cdf(np.broadcast_to(np.cumsum(lam), (m, len(acts))), rng),
-                            starts, d, rng, noisy)
+    assignment = sample_from_cdf(np.broadcast_to(np.cumsum(lam), (m, len(acts))), rng)
+    return rollout_assigned(problem, acts, assignment, starts, d, rng, noisy)

@@ -1,1 +1,1 @@
-"""Widgets: be DAgger's expert (``LabellingWidget``) and drive the car yourself (``DrivingWidget``)."""
+"""Widgets: be DAgger's expert (``LabellingWidget``), drive the car (``DrivingWidget``)."""

@@ -4,7 +4,7 @@ Buttons step the car (accelerate left, coast, accelerate right), each click reco
 (state, action); "hold" + play repeats an action every ``hold_interval`` ms (held keys would need
 ``ipyevents``, not in the pinned stack); "new run", "clear" and "save" (.csv or .npz) manage the
 record; ``demonstrations()`` hands it to ``BehavioralCloning``. Code clicks as a person does
-(``buttons[2].click()``, ``drive([2, 2, 1])``, ``drive_with(policy)``): the tests and notebook do.
+(``buttons[2].click()``, ``drive([2, 2, 1])``, ``drive_with(policy)``), as tests and notebook do.
 """
 
 from __future__ import annotations
@@ -47,10 +47,8 @@ def _count(n: int, noun: str) -> str:
 
 class DrivingWidget:
     """Step the car with buttons from ``start`` (``max_steps`` per run), record, save, clone.
-
     With ``rng`` (int seed or Generator) the car moves by the noisy ``transition``, else by step.
-    Book: the demonstrations D of Section 18.1, collected from a person instead of pi_E.
-    """
+    Book: the demonstrations D of Section 18.1, collected from a person instead of pi_E."""
 
     def __init__(self, problem: MountainCar | None = None, start=(-0.5, 0.0), max_steps: int = 1000,
                  rng=None, path: str = "my-drive.csv", hold_interval: int = 250,
@@ -102,29 +100,12 @@ class DrivingWidget:
         self._build_figure(tuple(figsize), dpi)
         self._refresh()
 
-    @property
-    def state(self) -> np.ndarray:
-        return self._states[-1].copy()
-
-    @property
-    def steps(self) -> int:
-        return len(self._actions)
-
-    @property
-    def at_goal(self) -> bool:
-        return bool(self.problem.is_terminal(self._states[-1][None, :])[0])
-
-    @property
-    def finished(self) -> bool:
-        return self.at_goal or self.steps >= self.max_steps
-
-    @property
-    def n_runs(self) -> int:
-        return len(self._runs) + (1 if self._actions else 0)
-
-    @property
-    def n_pairs(self) -> int:
-        return sum(len(a) for _, a in self._runs) + len(self._actions)
+    state = property(lambda self: self._states[-1].copy())
+    steps = property(lambda self: len(self._actions))
+    at_goal = property(lambda self: bool(self.problem.is_terminal(self._states[-1][None, :])[0]))
+    finished = property(lambda self: self.at_goal or self.steps >= self.max_steps)
+    n_runs = property(lambda self: len(self._runs) + (1 if self._actions else 0))
+    n_pairs = property(lambda self: sum(len(a) for _, a in self._runs) + len(self._actions))
 
     def demonstrations(self) -> Demonstrations:
         """Every recorded pair (s, a), runs in order. Book: the data set D of Section 18.1."""

@@ -30,8 +30,7 @@ class LabellingWidget:
     """The mountain car on its hill and the state in the (x, v) plane, one state of ``states``
     (n, 2) at a time, one button per action; ``context`` (N, 2) is drawn in grey; ``expert`` only
     says how often you agreed with it. Attributes: ``buttons``, ``undo_button``, ``image``,
-    ``status``, ``ui``. Book: Section 18.2, the caption of Algorithm 18.2 (a person as πE).
-    """
+    ``status``, ``ui``. Book: Section 18.2, the caption of Algorithm 18.2 (a person as πE)."""
 
     def __init__(self, states, problem: MountainCar | None = None, context=None,
                  expert: Callable | None = None, figsize: tuple[float, float] = (10.0, 3.4),
@@ -65,21 +64,12 @@ class LabellingWidget:
         self.ui = widgets.VBox([self.status, self.image, row])
         self._refresh()
 
-    @property
-    def n_labelled(self) -> int:  # the number of states labelled so far
-        return len(self._labels)
+    n_labelled = property(lambda self: len(self._labels))  # the number of states labelled so far
 
-    @property
-    def done(self) -> bool:  # whether every state has a label
-        return self.n_labelled == self.n
+    done = property(lambda self: self.n_labelled == self.n)  # whether every state has a label
 
-    @property
-    def labels(self) -> np.ndarray:  # the labels so far, in state order, (n_labelled,)
-        return np.array(self._labels, dtype=np.int64)
-
-    @property
-    def labelled_states(self) -> np.ndarray:  # the states labelled so far, (n_labelled, 2)
-        return self.states[: self.n_labelled]
+    labels = property(lambda self: np.array(self._labels, dtype=np.int64))  # in state order
+    labelled_states = property(lambda self: self.states[: self.n_labelled])  # (n_labelled, 2)
 
     def on_done(self, callback: Callable[[LabellingWidget], None]) -> None:
         """Call ``callback(widget)`` when the last state receives its label. Book: Section 18.2."""
@@ -110,8 +100,7 @@ class LabellingWidget:
         """Your labels as a data set D, ready for behavioral cloning. Unlabelled states get
         ``fallback(states)`` (e.g. ``mountain_car_expert``), so a notebook run without clicks
         still trains; without a fallback an unfinished widget raises ValueError.
-        Book: Algorithm 18.2's ``push!(D, (s, πE(s)))`` with you as πE.
-        """
+        Book: Algorithm 18.2's ``push!(D, (s, πE(s)))`` with you as πE."""
         labels, A = self.labels, self.problem.n_actions
         if not self.done:
             if fallback is None:

@@ -7,22 +7,29 @@ fresh kernel (nbclient, in memory; the file is not touched). The explorer is the
 ``@interact``, ``interactive`` + ``display``). Then, in the same kernel, every control is moved
 through up to 10 evenly spaced values of its range or options (and back to its starting value),
 one control at a time, the others at their starting values; each move is timed from setting the
-widget's value to the end of the redraw: the function call, then every figure it returned or
-left open rendered to PNG, as a browser would get it (a kernel with no frontend renders nothing by
-itself, so the benchmark renders explicitly, on both sides). The reference is the same
-machinery on a plain function: ``fig, ax = plt.subplots(1, 2); ax[0].plot(x, y); ax[1].plot(x,
-z); return fig`` behind a slider (returning the figure, as the explorers do: a pyplot figure that
-is only created is never rendered by ipywidgets under matplotlib 3.11's "inline" backend name), moved once after each explorer move (so load changes hit both alike).
+widget's value to the end of the redraw, as a browser would get it: the function call, the
+display of what it returned (``interact`` displays the returned figure, which renders it to PNG
+in the kernel, cropped), and a PNG render of every other open pyplot figure (a kernel without a
+frontend does not flush those by itself under matplotlib 3.11's "inline" backend name, so the
+benchmark renders them explicitly). The reference is the same machinery on a plain function:
+``fig, ax = plt.subplots(1, 2); ax[0].plot(x, y); ax[1].plot(x, z); return fig`` behind one
+slider, built with the explorer's own options (``interact`` displays its result, plain
+``interactive`` does not), moved once after each explorer move (so load changes hit both alike).
+Each figure is rendered once per move on either side: an earlier version also rendered the
+displayed figure a second time on the explorer's side only, which overstated every explorer's
+time by one render (about 40 ms here).
 Reported per notebook: the median move against the median reference move (target <= 1.5x), and
 the worst move (target <= 3x).
 
     python tests/benchmarks/run.py --only explorers
+    EXPLORERS=18.4,18.5 python tests/benchmarks/run.py --only explorers  # some notebooks
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import re
 from pathlib import Path
 
@@ -78,7 +85,9 @@ def _render(widget):
     # browser would: the returned figure and any other open pyplot figure, to PNG, then close.
     figs = {id(f): f for f in (_plt.figure(n) for n in _plt.get_fignums())}
     result = getattr(widget, "result", None)
-    if hasattr(result, "savefig"):
+    if widget.auto_display and result is not None:
+        figs.pop(id(result), None)  # display() rendered it already (image/png, in the kernel)
+    elif hasattr(result, "savefig"):
         figs[id(result)] = result
     for fig in figs.values():
         fig.savefig(_io.BytesIO(), format="png")
@@ -106,7 +115,8 @@ def _plain(shift):  # returns its figure, as the explorers do, so the output ren
     ax[1].plot(_x, _np.cos(6 * _x + shift))
     return fig
 
-_ref = _w.interactive(_plain, shift=_w.FloatSlider(value=0.0, min=0.0, max=1.0, step=0.05))
+_ref = _w.interactive(_plain, {"auto_display": _ex.auto_display, "manual": False},
+                      shift=_w.FloatSlider(value=0.0, min=0.0, max=1.0, step=0.05))
 _ref_slider = _ref.children[0]
 _ref_times, _moves = [], []
 
@@ -169,8 +179,11 @@ def _median(xs: list[float]) -> float:
 
 def run() -> list[Result]:
     rows = []
+    wanted = [w for w in os.environ.get("EXPLORERS", "").split(",") if w]
     for path in sorted(NOTEBOOKS.glob("*.ipynb")):
         section = path.name.split("-")[0]
+        if wanted and section not in wanted:
+            continue
         data = _measure(path)
         if "error" in data or not data.get("moves"):
             why = data.get("error", "no control could be moved")

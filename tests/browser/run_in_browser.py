@@ -97,7 +97,9 @@ CELLS_JS = """
       '.jp-OutputArea-output[data-mime-type="application/vnd.jupyter.stderr"]'))
       .map(e => e.innerText.slice(0, 400));
   const text = outputs ? outputs.innerText : '';
-  const widgetFailures = (text.match(/Error displaying widget[^\\n]*|Error rendering[^\\n]*|Model not found[^\\n]*/g) || []);
+  const widgetFailures = (
+      text.match(/Error displaying widget[^\\n]*|Error rendering[^\\n]*|Model not found[^\\n]*/g)
+      || []);
   return {
     index: i,
     code: code,
@@ -132,7 +134,8 @@ SNAPSHOT_JS = """
   };
   const imgs = pick('img').map(pixels);
   const canvases = pick('canvas').map(c => hash(c.toDataURL()));
-  const svgs = pick('svg:not([data-icon])').filter(s => !s.closest('button')).map(s => hash(s.outerHTML));
+  const svgs = pick('svg:not([data-icon])').filter(s => !s.closest('button'))
+      .map(s => hash(s.outerHTML));
   const text = outs.map(o => {
     const copy = o.cloneNode(true);
     copy.querySelectorAll('.widget-readout, .widget-label, input, textarea, select, button, ' +
@@ -193,7 +196,10 @@ class Lab:
 def start_lab(root: Path, tmp: Path, python: str) -> Lab:
     """JupyterLab on 127.0.0.1 with a temporary configuration; waits until it answers."""
     port, token = free_port(), secrets.token_hex(24)
-    dirs = {name: tmp / name for name in ("config", "data", "runtime", "settings", "workspaces", "ipython")}
+    dirs = {
+        name: tmp / name
+        for name in ("config", "data", "runtime", "settings", "workspaces", "ipython")
+    }
     for d in dirs.values():
         d.mkdir(parents=True, exist_ok=True)
     server_config = {
@@ -211,7 +217,10 @@ def start_lab(root: Path, tmp: Path, python: str) -> Lab:
         },
         "IdentityProvider": {"token": token},
         # no update checks, and an extension manager that never asks PyPI
-        "LabApp": {"check_for_updates_class": "jupyterlab.NeverCheckForUpdate", "extension_manager": "readonly"},
+        "LabApp": {
+            "check_for_updates_class": "jupyterlab.NeverCheckForUpdate",
+            "extension_manager": "readonly",
+        },
     }
     (dirs["config"] / "jupyter_server_config.json").write_text(json.dumps(server_config, indent=1))
     for rel, settings in LAB_SETTINGS.items():
@@ -219,22 +228,30 @@ def start_lab(root: Path, tmp: Path, python: str) -> Lab:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(settings))
     env = dict(os.environ)
-    env.update({
-        "JUPYTER_CONFIG_DIR": str(dirs["config"]),
-        "JUPYTER_DATA_DIR": str(dirs["data"]),
-        "JUPYTER_RUNTIME_DIR": str(dirs["runtime"]),
-        "JUPYTERLAB_SETTINGS_DIR": str(dirs["settings"]),
-        "JUPYTERLAB_WORKSPACES_DIR": str(dirs["workspaces"]),
-        "IPYTHONDIR": str(dirs["ipython"]),
-        "JUPYTER_PLATFORM_DIRS": "1",
-        "PYDEVD_DISABLE_FILE_VALIDATION": "1",
-    })
+    env.update(
+        {
+            "JUPYTER_CONFIG_DIR": str(dirs["config"]),
+            "JUPYTER_DATA_DIR": str(dirs["data"]),
+            "JUPYTER_RUNTIME_DIR": str(dirs["runtime"]),
+            "JUPYTERLAB_SETTINGS_DIR": str(dirs["settings"]),
+            "JUPYTERLAB_WORKSPACES_DIR": str(dirs["workspaces"]),
+            "IPYTHONDIR": str(dirs["ipython"]),
+            "JUPYTER_PLATFORM_DIRS": "1",
+            "PYDEVD_DISABLE_FILE_VALIDATION": "1",
+        }
+    )
     env.pop("JUPYTER_PATH", None)
     log = tmp / "jupyterlab.log"
     cmd = [
-        python, "-m", "jupyterlab", "--no-browser",
-        f"--ServerApp.ip=127.0.0.1", f"--ServerApp.port={port}", "--ServerApp.port_retries=0",
-        f"--ServerApp.root_dir={root}", f"--IdentityProvider.token={token}",
+        python,
+        "-m",
+        "jupyterlab",
+        "--no-browser",
+        "--ServerApp.ip=127.0.0.1",
+        f"--ServerApp.port={port}",
+        "--ServerApp.port_retries=0",
+        f"--ServerApp.root_dir={root}",
+        f"--IdentityProvider.token={token}",
     ]
     if server_config["ServerApp"]["allow_root"]:
         cmd.append("--allow-root")
@@ -306,19 +323,23 @@ def run_all_cells(page) -> None:
     """Run > Run All Cells, through the menu as a person would."""
     page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).first.click()
     page.locator(
-        '.lm-Menu-item[data-command="runmenu:run-all"], .lm-Menu-item[data-command="notebook:run-all-cells"]'
+        '.lm-Menu-item[data-command="runmenu:run-all"], '
+        '.lm-Menu-item[data-command="notebook:run-all-cells"]'
     ).first.click()
 
 
 def kernel_idle(page) -> bool:
-    """The status bar says "<kernel> | Idle" (the toolbar's indicator says idle before a kernel exists)."""
+    """The status bar says "<kernel> | Idle" (the toolbar's indicator is idle before a kernel)."""
     texts = page.evaluate(
-        "() => Array.from(document.querySelectorAll('.jp-StatusBar-TextItem')).map(e => e.innerText)"
+        "() => Array.from(document.querySelectorAll('.jp-StatusBar-TextItem'))"
+        ".map(e => e.innerText)"
     )
     return any(re.search(r"\S\s*\|\s*Idle\s*$", t or "") for t in texts)
 
 
-def check_interaction(page, report: NotebookReport, cell: int, timeout: float, tries: int = 6) -> None:
+def check_interaction(
+    page, report: NotebookReport, cell: int, timeout: float, tries: int = 6
+) -> None:
     """Move the cell's sliders or click its buttons, in page order, until what it shows changes.
 
     A cell with a picture must change its picture; a cell with only text, its text. Controls that
@@ -332,24 +353,30 @@ def check_interaction(page, report: NotebookReport, cell: int, timeout: float, t
     enabled = ":is(button.jupyter-button, button.widget-button):not([disabled]):visible"
     plain = outputs.locator(f"{enabled}:not(.widget-toggle-button):not(.widget-play *)")
     others = outputs.locator(f"{enabled}:is(.widget-toggle-button, .widget-play *)")
-    buttons = [plain.nth(i) for i in range(plain.count())] + [others.nth(i) for i in range(others.count())]
+    buttons = [plain.nth(i) for i in range(plain.count())] + [
+        others.nth(i) for i in range(others.count())
+    ]
     dropdowns = outputs.locator(".widget-dropdown select:not([disabled]):visible")
     n_sliders, n_buttons, n_dropdowns = sliders.count(), len(buttons), dropdowns.count()
     if n_sliders == 0 and n_buttons == 0 and n_dropdowns == 0:
-        report.fail(f"cell {cell}: an interactive cell without a visible slider, dropdown or enabled button")
+        report.fail(
+            f"cell {cell}: an interactive cell without a visible slider, dropdown or enabled button"
+        )
         return
     target.scroll_into_view_if_needed()
     tried = []
-    for kind, control in [("slider", sliders.nth(i)) for i in range(n_sliders)] + [
-        ("button", b) for b in buttons
-    ] + [("dropdown", dropdowns.nth(i)) for i in range(n_dropdowns)]:
+    for kind, control in (
+        [("slider", sliders.nth(i)) for i in range(n_sliders)]
+        + [("button", b) for b in buttons]
+        + [("dropdown", dropdowns.nth(i)) for i in range(n_dropdowns)]
+    ):
         if len(tried) >= tries:
             break
         before = page.evaluate(SNAPSHOT_JS, cell)
         key = "images" if before["hasImages"] else "text"
         shown = "figure" if key == "images" else "text"
 
-        def changed_now() -> bool:
+        def changed_now(key=key, before=before) -> bool:
             return page.evaluate(SNAPSHOT_JS, cell)[key] != before[key]
 
         wait = timeout if not tried else min(timeout, 5.0)
@@ -366,7 +393,8 @@ def check_interaction(page, report: NotebookReport, cell: int, timeout: float, t
         elif kind == "dropdown":
             n_options = control.locator("option").count()
             current = control.evaluate("e => e.selectedIndex")
-            what = f"choosing option {(current + 1) % max(n_options, 1) + 1} of dropdown {len([t for t in tried if t.startswith('dropdown')]) + 1}"
+            nth = len([t for t in tried if t.startswith("dropdown")]) + 1
+            what = f"choosing option {(current + 1) % max(n_options, 1) + 1} of dropdown {nth}"
             control.select_option(index=(current + 1) % max(n_options, 1), timeout=5000)
             changed = wait_for(changed_now, wait)
         else:
@@ -382,10 +410,13 @@ def check_interaction(page, report: NotebookReport, cell: int, timeout: float, t
                 shown += " and the text"  # e.g. a labelling widget's "State 2 of 12"
             report.interactive.append(f"cell {cell}: {what} changed the {shown}")
             return
-    report.fail(f"cell {cell}: nothing it shows changed after {'; '.join(t.split(': ', 1)[1] for t in tried)}")
+    attempts = "; ".join(t.split(": ", 1)[1] for t in tried)
+    report.fail(f"cell {cell}: nothing it shows changed after {attempts}")
 
 
-def check_notebook(browser, lab: Lab, name: str, source: Path, shots: Path, timeout: float) -> NotebookReport:
+def check_notebook(
+    browser, lab: Lab, name: str, source: Path, shots: Path, timeout: float
+) -> NotebookReport:
     report = NotebookReport(name)
     start = time.monotonic()
     expected = expected_interactive_cells(source)
@@ -394,7 +425,9 @@ def check_notebook(browser, lab: Lab, name: str, source: Path, shots: Path, time
     server = urlparse(lab.base).netloc
 
     def guard(route):
-        if urlparse(route.request.url).netloc == server or route.request.url.startswith(("data:", "blob:")):
+        if urlparse(route.request.url).netloc == server or route.request.url.startswith(
+            ("data:", "blob:")
+        ):
             route.continue_()
         else:
             refused.append(route.request.url)
@@ -405,7 +438,10 @@ def check_notebook(browser, lab: Lab, name: str, source: Path, shots: Path, time
     console_errors: list[str] = []
     page.on("pageerror", lambda exc: console_errors.append(str(exc)))
     try:
-        page.goto(f"{lab.base}/lab/tree/{quote(name)}?reset&token={lab.token}", wait_until="domcontentloaded")
+        page.goto(
+            f"{lab.base}/lab/tree/{quote(name)}?reset&token={lab.token}",
+            wait_until="domcontentloaded",
+        )
         page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=60_000)
         if not wait_for(lambda: kernel_idle(page), 60):
             report.fail("the kernel did not become idle within 60 s of opening the notebook")
@@ -419,12 +455,22 @@ def check_notebook(browser, lab: Lab, name: str, source: Path, shots: Path, time
         def finished():
             cells = page.evaluate(CELLS_JS)
             code = [c for c in cells if c["code"] and not c["empty"]]
-            return code and all(re.fullmatch(r"\[\d+\]:", c["prompt"]) for c in code) and kernel_idle(page)
+            return (
+                code
+                and all(re.fullmatch(r"\[\d+\]:", c["prompt"]) for c in code)
+                and kernel_idle(page)
+            )
 
         if not wait_for(finished, timeout, interval=0.5):
             cells = page.evaluate(CELLS_JS)
-            pending = [c["index"] for c in cells if c["code"] and not c["empty"] and not re.fullmatch(r"\[\d+\]:", c["prompt"])]
-            report.fail(f"not every cell ran within {timeout:.0f} s (still waiting: cells {pending})")
+            pending = [
+                c["index"]
+                for c in cells
+                if c["code"] and not c["empty"] and not re.fullmatch(r"\[\d+\]:", c["prompt"])
+            ]
+            report.fail(
+                f"not every cell ran within {timeout:.0f} s (still waiting: cells {pending})"
+            )
         time.sleep(1.0)  # let the last widgets render
         cells = page.evaluate(CELLS_JS)
         for c in cells:
@@ -440,9 +486,18 @@ def check_notebook(browser, lab: Lab, name: str, source: Path, shots: Path, time
         for i in sorted(set(expected) | set(showing)):
             if i >= n_cells:
                 continue
-            controls = page.locator(".jp-Notebook .jp-Cell").nth(i).locator(".jp-Cell-outputArea").locator(CONTROLS)
-            if not wait_for(lambda: controls.count() > 0, 30):
-                why = "shows a widget" if i in showing else "should be interactive (it calls interact or showed a widget)"
+            controls = (
+                page.locator(".jp-Notebook .jp-Cell")
+                .nth(i)
+                .locator(".jp-Cell-outputArea")
+                .locator(CONTROLS)
+            )
+            if not wait_for(lambda controls=controls: controls.count() > 0, 30):
+                why = (
+                    "shows a widget"
+                    if i in showing
+                    else "should be interactive (it calls interact or showed a widget)"
+                )
                 report.fail(f"cell {i}: {why} but renders no slider, dropdown or button")
                 continue
             try:
@@ -477,18 +532,33 @@ def check_notebook(browser, lab: Lab, name: str, source: Path, shots: Path, time
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("notebooks", nargs="*", type=Path, help="notebooks to test (default: notebooks/*.ipynb)")
-    parser.add_argument("--chromium", default="/usr/bin/chromium", help="the Chromium executable (Debian's package)")
-    parser.add_argument("--timeout", type=float, default=300, help="seconds allowed for one notebook's cells")
-    parser.add_argument("--keep", action="store_true", help="keep the temporary folder's server files too")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "notebooks", nargs="*", type=Path, help="notebooks to test (default: notebooks/*.ipynb)"
+    )
+    parser.add_argument(
+        "--chromium", default="/usr/bin/chromium", help="the Chromium executable (Debian's package)"
+    )
+    parser.add_argument(
+        "--timeout", type=float, default=300, help="seconds allowed for one notebook's cells"
+    )
+    parser.add_argument(
+        "--keep", action="store_true", help="keep the temporary folder's server files too"
+    )
     args = parser.parse_args(argv)
 
     chromium = Path(args.chromium)
     if not (chromium.is_file() and os.access(chromium, os.X_OK)):
-        print(f"browser-test: no Chromium at {chromium} (Debian: apt-get install -y chromium)", file=sys.stderr)
+        print(
+            f"browser-test: no Chromium at {chromium} (Debian: apt-get install -y chromium)",
+            file=sys.stderr,
+        )
         return 2
-    notebooks = [p.resolve() for p in args.notebooks] or sorted((REPO / "notebooks").glob("*.ipynb"))
+    notebooks = [p.resolve() for p in args.notebooks] or sorted(
+        (REPO / "notebooks").glob("*.ipynb")
+    )
     if not notebooks:
         print("browser-test: no notebooks to test")
         return 0
@@ -497,17 +567,23 @@ def main(argv: list[str] | None = None) -> int:
     shots.mkdir()
     root = tmp / "notebooks"
     root.mkdir()
-    for folder in sorted({p.parent for p in notebooks}):  # the notebooks and whatever sits beside them
-        shutil.copytree(folder, root, dirs_exist_ok=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    for folder in sorted(
+        {p.parent for p in notebooks}
+    ):  # the notebooks and whatever sits beside them
+        shutil.copytree(
+            folder, root, dirs_exist_ok=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints")
+        )
     names = [p.name for p in notebooks]
 
     lab = start_lab(root, tmp / "server", sys.executable)
     reports: list[NotebookReport] = []
     try:
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=str(chromium), headless=True, args=CHROMIUM_FLAGS)
+            browser = pw.chromium.launch(
+                executable_path=str(chromium), headless=True, args=CHROMIUM_FLAGS
+            )
             try:
-                for name, source in zip(names, notebooks):
+                for name in names:
                     print(f"browser-test: {name} ...", flush=True)
                     report = check_notebook(browser, lab, name, root / name, shots, args.timeout)
                     reports.append(report)

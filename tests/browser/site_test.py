@@ -18,7 +18,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from run_in_browser import CHROMIUM_FLAGS  # noqa: E402
 
 CHECK = """() => ({
-  images: Array.from(document.images).map(i => [i.getAttribute('src'), i.complete && i.naturalWidth > 0]),
+  images: Array.from(document.images)
+      .map(i => [i.getAttribute('src'), i.complete && i.naturalWidth > 0]),
   math: document.querySelectorAll('mjx-container').length,
   mathErrors: document.querySelectorAll('mjx-merror').length,
   rawMath: document.querySelectorAll('.math, span.math, div.math').length,
@@ -29,8 +30,12 @@ def check_page(page, path: Path) -> list[str]:
     failed: list[str] = []
     page.on("requestfailed", lambda r: failed.append(f"request failed: {r.url} ({r.failure})"))
     page.goto(path.as_uri(), wait_until="load")
-    page.wait_for_function("() => !window.MathJax || (window.MathJax.startup && window.MathJax.startup.promise)")
-    page.evaluate("() => window.MathJax && window.MathJax.startup ? window.MathJax.startup.promise : null")
+    page.wait_for_function(
+        "() => !window.MathJax || (window.MathJax.startup && window.MathJax.startup.promise)"
+    )
+    page.evaluate(
+        "() => window.MathJax && window.MathJax.startup ? window.MathJax.startup.promise : null"
+    )
     info = page.evaluate(CHECK)
     problems = list(failed)
     problems += [f"image did not load: {src}" for src, ok in info["images"] if not ok]
@@ -53,7 +58,9 @@ def main(argv: list[str] | None = None) -> int:
 
     bad = 0
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=args.chromium, headless=True, args=CHROMIUM_FLAGS)
+        browser = pw.chromium.launch(
+            executable_path=args.chromium, headless=True, args=CHROMIUM_FLAGS
+        )
         context = browser.new_context()
         blocked: list[str] = []
 
@@ -72,7 +79,9 @@ def main(argv: list[str] | None = None) -> int:
             page.close()
             rel = path.relative_to(SITE)
             status = "ok" if not problems else "FAILED"
-            print(f"{status:6s} {rel}: {len(info['images'])} images, {info['math']} typeset formulas")
+            print(
+                f"{status:6s} {rel}: {len(info['images'])} images, {info['math']} typeset formulas"
+            )
             for p in problems[:10]:
                 print(f"         {p}")
             bad += bool(problems)

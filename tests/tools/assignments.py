@@ -40,7 +40,11 @@ def sources() -> list[Path]:
         if ".ipynb_checkpoints" in path.parts:
             continue
         cells = json.loads(path.read_text())["cells"]
-        if cells and cells[0]["cell_type"] == "raw" and "".join(cells[0]["source"]).startswith("# ASSIGNMENT CONFIG"):
+        if (
+            cells
+            and cells[0]["cell_type"] == "raw"
+            and "".join(cells[0]["source"]).startswith("# ASSIGNMENT CONFIG")
+        ):
             found.append(path)
     return found
 
@@ -50,7 +54,9 @@ def build() -> int:
     (OUT / "autograder").mkdir(parents=True, exist_ok=True)
     for src in sources():
         with tempfile.TemporaryDirectory() as tmp:
-            result = subprocess.run([*OTTER, "assign", str(src), tmp], capture_output=True, text=True, cwd=src.parent)
+            result = subprocess.run(
+                [*OTTER, "assign", str(src), tmp], capture_output=True, text=True, cwd=src.parent
+            )
             if result.returncode != 0:
                 print(result.stdout[-3000:] + result.stderr[-3000:])
                 print(f"assignments: otter assign failed on {src.relative_to(ROOT)}")
@@ -59,7 +65,8 @@ def build() -> int:
             shutil.copy(Path(tmp) / "autograder" / src.name, OUT / "autograder" / src.name)
             (zipped,) = (Path(tmp) / "autograder").glob("*.zip")
             shutil.copy(zipped, OUT / "autograder" / f"{src.stem}.zip")
-        print(f"{src.relative_to(ROOT)} -> build/assignments/student/{src.name} (+ autograder/{src.stem}.zip)")
+        built = f"build/assignments/student/{src.name} (+ autograder/{src.stem}.zip)"
+        print(f"{src.relative_to(ROOT)} -> {built}")
     return 0
 
 
@@ -71,8 +78,12 @@ def grade(path: Path) -> tuple[float, float, list[dict]]:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp) / path.name
         shutil.copy(path, work)  # otter runs the notebook where it lies: grade a copy
-        result = subprocess.run([*OTTER, "run", "-a", str(zipped), "-o", tmp, str(work)],
-                                capture_output=True, text=True, cwd=tmp)
+        result = subprocess.run(
+            [*OTTER, "run", "-a", str(zipped), "-o", tmp, str(work)],
+            capture_output=True,
+            text=True,
+            cwd=tmp,
+        )
         results = Path(tmp) / "results.json"
         if not results.is_file():
             print(result.stdout[-3000:] + result.stderr[-3000:])
@@ -83,7 +94,7 @@ def grade(path: Path) -> tuple[float, float, list[dict]]:
 
 
 def first_failure(output: str) -> str:
-    """The message of the first failing assertion in otter's output (what the student should read)."""
+    """The message of the first failing assertion in otter's output (what the student reads)."""
     for line in output.splitlines():
         line = line.strip()
         if line.startswith("AssertionError"):
@@ -94,7 +105,9 @@ def first_failure(output: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("build")
     g = sub.add_parser("grade")

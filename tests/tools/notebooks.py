@@ -1,7 +1,7 @@
 """Notebook maintenance for the companion (what `make notebooks` runs).
 
     python tests/tools/notebooks.py execute notebooks/*.ipynb   # re-run in place, fresh kernels
-    python tests/tools/notebooks.py figures notebooks/*.ipynb   # run, write figures/, keep notebooks
+    python tests/tools/notebooks.py figures notebooks/*.ipynb   # run, write figures/ only
     python tests/tools/notebooks.py check notebooks/*.ipynb     # hygiene only, changes nothing
     python tests/tools/notebooks.py from-py SRC.py DEST.ipynb   # percent-format script -> notebook
 
@@ -47,7 +47,8 @@ LANGUAGE_INFO = {
 }
 WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
 ABSOLUTE_PATH = re.compile(r"(/root/|/home/|/tmp/|/work/|/Users/|site-packages)")
-KEEP_CELL_METADATA = ("tags", "otter", "slideshow", "editable", "deletable")  # what classroom tools read
+# The cell metadata that classroom tools read.
+KEEP_CELL_METADATA = ("tags", "otter", "slideshow", "editable", "deletable")
 # A cell whose output differs from run to run by nature (wall-clock timings) carries this tag
 # and `nbval-ignore-output`; its output is dropped on save so `make notebooks` is repeatable.
 VARIES_TAG = "output-varies"
@@ -71,8 +72,12 @@ def normalize(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
             cell.outputs = []  # wall-clock timings and the like: shown when run, never committed
         merged = []  # a busy kernel may split one cell's printing into several stream outputs
         for out in cell.get("outputs", []):
-            if merged and out.output_type == "stream" and merged[-1].output_type == "stream" \
-                    and merged[-1].name == out.name:
+            if (
+                merged
+                and out.output_type == "stream"
+                and merged[-1].output_type == "stream"
+                and merged[-1].name == out.name
+            ):
                 merged[-1].text += out.text
             else:
                 merged.append(out)
@@ -83,7 +88,11 @@ def normalize(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
                 del data[WIDGET_MIME]
             if "metadata" in out:
                 out.metadata = nbformat.from_dict(
-                    {k: v for k, v in out.metadata.items() if not k.startswith("application/vnd.jupyter")}
+                    {
+                        k: v
+                        for k, v in out.metadata.items()
+                        if not k.startswith("application/vnd.jupyter")
+                    }
                 )
     return nb
 
@@ -96,7 +105,9 @@ def problems(nb: nbformat.NotebookNode) -> list[str]:
         if cell.cell_type != "code" or not cell.source.strip():
             continue
         if cell.get("execution_count") != expected:
-            found.append(f"cell {i}: execution count {cell.get('execution_count')}, expected {expected}")
+            found.append(
+                f"cell {i}: execution count {cell.get('execution_count')}, expected {expected}"
+            )
         expected += 1
         for out in cell.get("outputs", []):
             if out.output_type == "error":
@@ -121,20 +132,27 @@ def saved_figures(paths) -> dict[str, tuple[str, str]]:
             if cell.cell_type != "code":
                 continue
             code = "\n".join(  # IPython magics become `pass` (same indentation), so the cell parses
-                ln[: len(ln) - len(ln.lstrip())] + "pass" if ln.lstrip().startswith(("%", "!")) else ln
+                ln[: len(ln) - len(ln.lstrip())] + "pass"
+                if ln.lstrip().startswith(("%", "!"))
+                else ln
                 for ln in cell.source.splitlines()
             )
             for node in ast.walk(ast.parse(code)):
-                if isinstance(node, ast.Call) and getattr(node.func, "id", getattr(node.func, "attr", "")) == "save_figure":
+                if (
+                    isinstance(node, ast.Call)
+                    and getattr(node.func, "id", getattr(node.func, "attr", "")) == "save_figure"
+                ):
                     label, caption = (ast.literal_eval(a) for a in node.args[1:3])
                     if label in found:
-                        raise ValueError(f"{label} is saved twice: in {found[label][0]} and {path.name}")
+                        raise ValueError(
+                            f"{label} is saved twice: in {found[label][0]} and {path.name}"
+                        )
                     found[label] = (path.name, " ".join(caption.split()))
     return found
 
 
 def execute(path: Path, timeout: int = 600, save: bool = True) -> tuple[str, float, list[str]]:
-    """Run one notebook in a fresh kernel (in place if ``save``); return (name, seconds, problems)."""
+    """Run a notebook in a fresh kernel (in place if ``save``); return (name, seconds, problems)."""
     from nbclient import NotebookClient
 
     nb = nbformat.read(path, as_version=4)
@@ -202,12 +220,16 @@ def from_py(src: Path, dest: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     ex = sub.add_parser("execute", help="re-run notebooks in place, normalized")
     ex.add_argument("paths", nargs="+", type=Path)
     ex.add_argument("-j", "--jobs", type=int, default=min(2, os.cpu_count() or 1))
-    fg = sub.add_parser("figures", help="run notebooks, write their figures, keep the notebook files")
+    fg = sub.add_parser(
+        "figures", help="run notebooks, write their figures, keep the notebook files"
+    )
     fg.add_argument("paths", nargs="*", type=Path, help="default: every notebook")
     fg.add_argument("-j", "--jobs", type=int, default=min(2, os.cpu_count() or 1))
     ck = sub.add_parser("check", help="report hygiene problems, change nothing")
@@ -237,7 +259,9 @@ def main(argv: list[str] | None = None) -> int:
     else:
         # "spawn", not fork: a forked worker inherits the parent's ZeroMQ and asyncio state,
         # which made kernels hang or die now and then.
-        pool = ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn"))
+        pool = ProcessPoolExecutor(
+            max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")
+        )
         results = pool.map(run, paths)
     try:
         for name, seconds, found in results:

@@ -1,5 +1,7 @@
 """Rewrite the README's figure gallery and notebook index from notebooks/ (without running them).
 
+Usage:
+
     python tests/tools/readme.py          # rewrite README.md between the gallery/index markers
     python tests/tools/readme.py --check  # exit 1 if README.md is out of date (used by a test)
 """
@@ -19,8 +21,13 @@ sys.path.insert(0, str(ROOT))
 # The section each of the book's own labels belongs to (examples and figures are numbered through
 # the chapter, not by section); exercises are Section 18.8.
 BOOK_SECTION = {
-    "example-18.1": 1, "example-18.2": 1, "figure-18.1": 1, "example-18.3": 2,
-    "example-18.4": 3, "figure-18.2": 4, "figure-18.3": 6,
+    "example-18.1": 1,
+    "example-18.2": 1,
+    "figure-18.1": 1,
+    "example-18.3": 2,
+    "example-18.4": 3,
+    "figure-18.2": 4,
+    "figure-18.3": 6,
 }
 
 
@@ -53,6 +60,10 @@ BOOK_ITEM = re.compile(r"\b(Algorithm|Example|Figure|Exercise|Eq\.)\s+\(?(18\.\d
 KINDS = ("Algorithm", "Example", "Figure", "Exercise", "Eq.")
 
 
+def _item_number(item: str) -> int:
+    return int(item.split(".")[1])
+
+
 def notebook_index() -> str:
     """One row per notebook: its title and the book items its explanations cite, in order."""
     rows = ["| notebook | section | book items it cites |", "|---|---|---|"]
@@ -64,8 +75,9 @@ def notebook_index() -> str:
         for kind, number in BOOK_ITEM.findall("\n".join(md)):
             cited[kind].add(number)
         items = "; ".join(
-            f"{kind if kind != 'Eq.' else 'Eqs.'} {', '.join(sorted(n, key=lambda x: int(x.split('.')[1])))}"
-            for kind, n in cited.items() if n
+            f"{kind if kind != 'Eq.' else 'Eqs.'} {', '.join(sorted(n, key=_item_number))}"
+            for kind, n in cited.items()
+            if n
         )
         rows.append(f"| [`{path.name}`](notebooks/{path.name}) | {title} | {items} |")
     return "\n".join(rows)
@@ -75,8 +87,10 @@ def render(text: str) -> str:
     for name, body in (("gallery", gallery()), ("notebooks", notebook_index())):
         pattern = re.compile(rf"(<!-- {name}:start -->\n).*?(<!-- {name}:end -->)", re.S)
         if not pattern.search(text):
-            raise SystemExit(f"README.md has no <!-- {name}:start --> ... <!-- {name}:end --> markers")
-        text = pattern.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
+            raise SystemExit(
+                f"README.md has no <!-- {name}:start --> ... <!-- {name}:end --> markers"
+            )
+        text = pattern.sub(lambda m, body=body: m.group(1) + body + "\n" + m.group(2), text)
     return text
 
 
@@ -89,7 +103,10 @@ def main(argv: list[str] | None = None) -> int:
     new = render(old)
     if args.check:
         if new != old:
-            print("README.md gallery or notebook index is out of date: run `python tests/tools/readme.py`")
+            print(
+                "README.md gallery or notebook index is out of date: "
+                "run `python tests/tools/readme.py`"
+            )
             return 1
         return 0
     readme.write_text(new)

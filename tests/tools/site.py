@@ -22,14 +22,18 @@ ROOT = Path(__file__).resolve().parents[2]
 SRC, OUT, NPM = ROOT / "build" / "site-src", ROOT / "build" / "site", ROOT / "build" / "npm"
 MATHJAX = "mathjax@3.2.2"
 WIDGET_TEXT = re.compile(r"^(interactive|VBox|HBox|Button|Output|Box|\w*Widget)\(")
-NOTE = ("*Interactive explorer.* Run this notebook in Jupyter (`make lab`) to move its controls; "
-        "the figure just above shows its default setting.")
+NOTE = (
+    "*Interactive explorer.* Run this notebook in Jupyter (`make lab`) to move its controls; "
+    "the figure just above shows its default setting."
+)
 
 
 def _widget_output(out: dict) -> bool:
     text = out.get("data", {}).get("text/plain", "")
     text = "".join(text) if isinstance(text, list) else text
-    return out.get("output_type") in ("execute_result", "display_data") and bool(WIDGET_TEXT.match(text))
+    return out.get("output_type") in ("execute_result", "display_data") and bool(
+        WIDGET_TEXT.match(text)
+    )
 
 
 def static_notebook(nb: dict) -> dict:
@@ -40,8 +44,13 @@ def static_notebook(nb: dict) -> dict:
         outs = cell.get("outputs", [])
         if any(_widget_output(o) for o in outs):
             kept = [o for o in outs if not _widget_output(o)]
-            cell["outputs"] = kept + [{"output_type": "display_data", "metadata": {},
-                                       "data": {"text/markdown": NOTE, "text/plain": NOTE}}]
+            cell["outputs"] = kept + [
+                {
+                    "output_type": "display_data",
+                    "metadata": {},
+                    "data": {"text/markdown": NOTE, "text/plain": NOTE},
+                }
+            ]
     return nb
 
 
@@ -49,14 +58,22 @@ def index_page() -> str:
     readme = (ROOT / "README.md").read_text()
     title = readme.splitlines()[0]
     intro = readme.split("\n\n")[1]
-    table = re.search(r"<!-- notebooks:start -->\n(.*?)<!-- notebooks:end -->", readme, re.S).group(1)
+    table = re.search(r"<!-- notebooks:start -->\n(.*?)<!-- notebooks:end -->", readme, re.S).group(
+        1
+    )
     gallery = re.search(r"<!-- gallery:start -->\n(.*?)<!-- gallery:end -->", readme, re.S).group(1)
     names = sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
-    toctree = "```{toctree}\n:maxdepth: 1\n:caption: Notebooks\n\n" + "\n".join(f"notebooks/{n}" for n in names) + "\n```\n"
-    return (f"{title}\n\n{intro}\n\nThis is the static edition: every notebook with its committed outputs, "
-            "readable offline. To run the code and move the explorers' controls, clone the repository "
-            "and type `make lab` (or see the README).\n\n"
-            f"{toctree}\n## The notebooks\n\n{table}\n## Figures\n\n{gallery}")
+    toctree = (
+        "```{toctree}\n:maxdepth: 1\n:caption: Notebooks\n\n"
+        + "\n".join(f"notebooks/{n}" for n in names)
+        + "\n```\n"
+    )
+    return (
+        f"{title}\n\n{intro}\n\nThis is the static edition: every notebook with its committed "
+        "outputs, readable offline. To run the code and move the explorers' controls, clone the "
+        "repository and type `make lab` (or see the README).\n\n"
+        f"{toctree}\n## The notebooks\n\n{table}\n## Figures\n\n{gallery}"
+    )
 
 
 def mathjax(static: Path) -> None:
@@ -68,8 +85,11 @@ def mathjax(static: Path) -> None:
         npm = shutil.which("npm")
         if npm is None:
             raise SystemExit("make site needs npm (Node.js) to install MathJax for offline pages")
-        subprocess.run([npm, "install", "--no-save", "--no-audit", "--no-fund", "--prefix", str(NPM), MATHJAX],
-                       check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(
+            [npm, "install", "--no-save", "--no-audit", "--no-fund", "--prefix", str(NPM), MATHJAX],
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
     shutil.copytree(cached, target)
 
 
@@ -82,7 +102,18 @@ def build() -> int:
     shutil.copytree(ROOT / "figures", SRC / "figures")
     (SRC / "index.md").write_text(index_page())
     mathjax(SRC / "_static")
-    cmd = [sys.executable, "-m", "sphinx", "-q", "-b", "html", "-c", str(ROOT / ".site"), str(SRC), str(OUT)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "sphinx",
+        "-q",
+        "-b",
+        "html",
+        "-c",
+        str(ROOT / ".site"),
+        str(SRC),
+        str(OUT),
+    ]
     return subprocess.run(cmd).returncode
 
 

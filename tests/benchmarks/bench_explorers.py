@@ -206,7 +206,7 @@ def run() -> list[Result]:
                 f"{', '.join(data['controls'])}; worst {worst / ref:.1f}x at "
                 f"{slowest[0]}={slowest[1]}){errors}",
                 median,
-                baseline_name=f"plain two-panel figure redraw ({data['ref_figure']})",
+                baseline_name=f"plain two-panel figure behind interact ({data['ref_figure']})",
                 baseline_value=ref,
                 slowdown=True,
                 target="median <= 1.5x, worst <= 3x",

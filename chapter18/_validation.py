@@ -16,9 +16,9 @@ import numpy as np
 from chapter18.sampling import as_rng
 
 __all__ = ["check_actions", "check_array", "check_callable", "check_distribution",
-           "check_finite_float", "check_in_open_interval", "check_nonnegative_float",
-           "check_nonnegative_int", "check_positive_float", "check_positive_int",
-           "check_probability", "check_rng", "check_states"]
+           "check_finite_float", "check_indices", "check_in_open_interval",
+           "check_nonnegative_float", "check_nonnegative_int", "check_positive_float",
+           "check_positive_int", "check_probability", "check_rng", "check_states"]
 
 
 def _is_bool(value: Any) -> bool:
@@ -140,26 +140,32 @@ def check_states(name: str, value: Any, state_dim: int, *, nonempty: bool = Fals
     return arr
 
 
-def check_actions(name: str, value: Any, n_actions: int, n: int | None = None) -> np.ndarray:
-    """Return integer action indices of shape (n,), each in {0, ..., n_actions - 1}."""
+def check_indices(name: str, value: Any, n_items: int, n: int | None = None,
+                  what: str = "action") -> np.ndarray:
+    """Return integer indices of shape (n,), each in {0, ..., n_items - 1} (actions or states)."""
     if isinstance(value, (str, bytes)) or value is None:
-        raise TypeError(f"{name} must be an array of integer action indices")
+        raise TypeError(f"{name} must be an array of integer {what} indices")
     arr = np.asarray(value)
     kind = arr.dtype.kind  # 'i'/'u' integers, 'f' floats, 'b' bools (refused)
     if not (kind in "iu"
             or (kind == "f" and np.isfinite(arr).all() and (arr == np.round(arr)).all())):
-        raise TypeError(f"{name} must hold integer action indices in {{0, ..., {n_actions - 1}}}, "
+        raise TypeError(f"{name} must hold integer {what} indices in {{0, ..., {n_items - 1}}}, "
                         f"got dtype {arr.dtype}")
     if arr.ndim != 1:
         raise ValueError(f"{name} must have shape (n,), got shape {arr.shape}")
     if n is not None and arr.shape[0] != n:
-        raise ValueError(f"{name} must have length {n} (one action per state), got {arr.shape[0]}")
+        raise ValueError(f"{name} must have length {n} (one {what} per state), got {arr.shape[0]}")
     arr = arr.astype(np.int64, copy=False)
-    if arr.size and (arr.min() < 0 or arr.max() >= n_actions):  # one pass each, no temporaries
-        bad = arr[(arr < 0) | (arr >= n_actions)][0]
-        raise ValueError(f"{name} must hold action indices in {{0, ..., {n_actions - 1}}}, "
+    if arr.size and (arr.min() < 0 or arr.max() >= n_items):  # one pass each, no temporaries
+        bad = arr[(arr < 0) | (arr >= n_items)][0]
+        raise ValueError(f"{name} must hold {what} indices in {{0, ..., {n_items - 1}}}, "
                          f"found {bad}")
     return arr
+
+
+def check_actions(name: str, value: Any, n_actions: int, n: int | None = None) -> np.ndarray:
+    """Integer action indices of shape (n,), each in {0, ..., n_actions - 1}."""
+    return check_indices(name, value, n_actions, n)
 
 
 def check_distribution(name: str, value: Any, size: int | None = None,

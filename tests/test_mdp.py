@@ -376,3 +376,23 @@ def test_tabular_policy_and_dynamic_programming_rl(rng):
         DynamicProgrammingRL(mdp, beta)(np.array([1.0]))
     with pytest.raises(ValueError, match="beta"):
         feature_table(lambda s, a: np.ones(s.shape[0]), 5, 3)
+
+
+def test_the_same_index_mistake_gets_the_same_exception_everywhere(rng):
+    from chapter18 import BehavioralCloning, SoftmaxPolicy, mountain_car_features
+
+    T = rng.dirichlet(np.ones(3), size=(3, 2))
+    mdp, tab = DiscreteMDP(T, np.zeros((3, 2)), 0.9), TabularPolicy(3, 2)
+    bc = BehavioralCloning(1.0, 1, SoftmaxPolicy(mountain_car_features, 3, 7).grad_log_pi)
+    fractional = np.array([0.5, 1.0])  # not an index: TypeError; out of range: ValueError
+    calls = {
+        "states": lambda s: mdp.sample_next_states(s, [0, 1], rng),
+        "actions": lambda a: tab.probability(tab.uniform(), a, [0, 1]),
+        "D": lambda a: bc.optimize((np.zeros((2, 2)), a), np.zeros((3, 7))),
+    }
+    for name, call in calls.items():
+        with pytest.raises(TypeError, match=name):
+            call(fractional)
+        with pytest.raises(ValueError, match=name if name != "D" else "action"):
+            call(np.array([0, 7]))
+        call(np.array([0.0, 1.0]))  # whole floats are indices (read from a CSV, say)

@@ -21,6 +21,7 @@ from chapter18._validation import (
     check_array,
     check_callable,
     check_distribution,
+    check_indices,
     check_nonnegative_float,
     check_nonnegative_int,
     check_positive_float,
@@ -100,21 +101,13 @@ def check_pairs(states, actions, n_states: int, n_actions: int) -> tuple[np.ndar
     """Integer state and action indices of the same shape, each in range (for beta(s, a))."""
     s, a = np.asarray(states), np.asarray(actions)
     for name, arr, n in (("states", s, n_states), ("actions", a, n_actions)):
-        bad = arr.size and (arr.min() < 0 or arr.max() >= n)
-        if not np.issubdtype(arr.dtype, np.integer) or bad:
+        if not np.issubdtype(arr.dtype, np.integer):  # the same mistake as in check_indices
+            raise TypeError(f"{name} must be integer indices, got dtype {arr.dtype}")
+        if arr.size and (arr.min() < 0 or arr.max() >= n):
             raise ValueError(f"{name} must be integer indices in {{0, ..., {n - 1}}}")
     if s.shape != a.shape:
         raise ValueError(f"actions must have the shape of states {s.shape}, got {a.shape}")
     return s, a
-
-
-def _indices(name: str, value, n: int) -> np.ndarray:
-    arr = np.asarray(value)
-    if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.integer):
-        raise ValueError(f"{name} must be a 1-d array of integer indices")
-    if arr.size and (arr.min() < 0 or arr.max() >= n):
-        raise ValueError(f"{name} must lie in {{0, ..., {n - 1}}}")
-    return arr.astype(np.int64, copy=False)
 
 
 def _logsumexp_rows(Q: np.ndarray, shift: bool = True) -> np.ndarray:
@@ -230,14 +223,15 @@ class TabularPolicy:
         """a ~ pi(. | s) for each state index, shape (n,)."""
         P = self.table(theta)
         rng = check_rng("rng", rng)
-        return sample_rows(P[_indices("states", states, self.n_states)], rng)
+        s = check_indices("states", states, self.n_states, what="state")
+        return sample_rows(P[s], rng)
 
     def probability(self, theta, actions, states) -> np.ndarray:
         """P_pi(theta, a, s) = theta[s, a] for arrays of actions and states, (n,).
         Book: P_pi(theta, a, s) of Algorithm 18.6."""
         P = self.table(theta)
-        s = _indices("states", states, self.n_states)
-        a = _indices("actions", actions, self.n_actions)
+        s = check_indices("states", states, self.n_states, what="state")
+        a = check_indices("actions", actions, self.n_actions)
         if a.shape != s.shape:
             raise ValueError("actions must be integer action indices, one per state")
         return P[s, a]
@@ -526,8 +520,8 @@ class DiscreteMDP:
         """s' ~ T(. | s, a) for arrays of states and actions (n,), vectorized.
         Book: s' ~ T(. | s, a), as the rollouts of Algorithm 18.4 sample it."""
         rng = check_rng("rng", rng)
-        s = _indices("states", states, self._S)
-        a = _indices("actions", actions, self._A)
+        s = check_indices("states", states, self._S, what="state")
+        a = check_indices("actions", actions, self._A)
         if a.shape != s.shape:
             raise ValueError("actions must have one entry per state")
         return self._sample_next(s, a, rng)
@@ -565,7 +559,7 @@ class DiscreteMDP:
         if starts is None:
             s = self.sample_starts(m, rng, b)
         else:
-            s = _indices("starts", starts, self._S)
+            s = check_indices("starts", starts, self._S, what="state")
             if s.shape[0] != m:
                 raise ValueError(f"starts must hold m = {m} states, got {s.shape[0]}")
         table = None if callable(policy) else self._policy(policy, "policy")
@@ -577,7 +571,7 @@ class DiscreteMDP:
         states[:, 0] = s
         for t in range(d):
             if table is None:
-                a = _indices("policy(states, rng)", policy(s, rng), self._A)
+                a = check_indices("policy(states, rng)", policy(s, rng), self._A)
                 if a.shape != s.shape:
                     raise ValueError("policy(states, rng) must return one action per state")
             else:

@@ -1,9 +1,8 @@
 """An instructor's variant of every section notebook, made with papermill (`make assignments-test`;
-.ci/run runs it): one setting of the notebook's `parameters` cell changed on the command line's
-terms (`papermill -p NAME VALUE`), the notebook executed, and what it prints must change.
-
-The notebook is executed as papermill does it for an instructor, in a scratch copy; figures are
-not written (CHAPTER18_FIGURES unset), so the committed files are never touched.
+.ci/run runs it): one setting of the notebook's `parameters` cell changed, as
+`python tests/tools/notebooks.py variant SRC DEST -p NAME VALUE` does it (papermill, with the
+widget-message fix of tests/tools/notebooks.py), the notebook executed into a scratch file, and
+what it prints must change. No figure is written or checked.
 """
 
 from __future__ import annotations
@@ -16,7 +15,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "tests" / "tools"))
 from test_notebook_parameters import parameters_cell  # noqa: E402
+
+import notebooks as tools  # noqa: E402
 
 pytestmark = pytest.mark.classroom
 
@@ -44,19 +46,14 @@ def printed(nb) -> list[str]:
 
 
 @pytest.mark.parametrize("section", sorted(VARIANTS))
-def test_a_papermill_variant_changes_what_the_notebook_prints(section, tmp_path, monkeypatch):
-    papermill = pytest.importorskip("papermill")
-    monkeypatch.delenv("CHAPTER18_FIGURES", raising=False)  # a variant writes and checks nothing
+def test_a_papermill_variant_changes_what_the_notebook_prints(section, tmp_path):
     (path,) = (ROOT / "notebooks").glob(f"{section}-*.ipynb")
     committed = nbformat.read(path, as_version=4)
     _, values = parameters_cell(committed)
     name, value = VARIANTS[section]
     assert name in values and values[name] != value, f"{name} is a setting of {path.name}"
     out = tmp_path / path.name
-    papermill.execute_notebook(
-        str(path), str(out), parameters={name: value}, cwd=str(path.parent),
-        kernel_name="python3", progress_bar=False,
-    )
+    tools.variant(path, out, {name: value})
     variant = nbformat.read(out, as_version=4)
     injected = [c for c in variant.cells if "injected-parameters" in c.metadata.get("tags", [])]
     assert len(injected) == 1 and f"{name} = " in injected[0].source

@@ -4,6 +4,7 @@
     python tests/tools/notebooks.py figures notebooks/*.ipynb   # run, write figures/ only
     python tests/tools/notebooks.py check notebooks/*.ipynb     # hygiene only, changes nothing
     python tests/tools/notebooks.py from-py SRC.py DEST.ipynb   # percent-format script -> notebook
+    python tests/tools/notebooks.py variant SRC.ipynb DEST.ipynb -p m 1   # papermill variant
 
 `execute` runs each notebook top to bottom in a fresh kernel (working directory: the notebook's
 folder), then normalizes it so that two runs give the same file: kernelspec python3, language_info
@@ -16,6 +17,12 @@ writes figures/<label>.svg and .png) and leaves the notebook file as it is; run 
 notebook, it also deletes figure files whose label no notebook saves any more. `execute` writes the
 figures too. `saved_figures()` reads the labels and captions of the `save_figure` calls from the
 notebooks' code (without running them), for the README gallery and the tests.
+
+`variant` is papermill with one fix: papermill runs a notebook through nbclient, whose emulation
+of ipywidgets' Output widget now and then waits forever after an explorer's `interact` cell (the
+same stall `execute` avoids, see there); `variant` gives papermill's client the same no-op widget
+handler, a 10-minute cell timeout, and writes no figures. Values are read as Python literals
+(`-p m 1` is the int 1, `-p run "'fast'"` a string).
 
 `from-py` reads the percent format (`# %%` starts a code cell, `# %% [markdown]` a markdown cell
 whose lines drop a leading `# `, and `# %% tags=["nbval-ignore-output"]` sets tags).
@@ -219,6 +226,41 @@ def from_py(src: Path, dest: Path) -> None:
     nbformat.write(normalize(nb), dest)
 
 
+def variant(src: Path, dest: Path, parameters: dict, timeout: int = 600) -> None:
+    """Execute ``src`` with papermill, its ``parameters`` cell overridden, into ``dest``."""
+    import papermill
+    from papermill.clientwrap import PapermillNotebookClient
+    from papermill.engines import NBClientEngine, papermill_engines
+
+    class Client(PapermillNotebookClient):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.comm_open_handlers = {"jupyter.widget": lambda msg: None}  # as in execute()
+
+    class Engine(NBClientEngine):
+        @classmethod
+        def execute_managed_notebook(cls, nb_man, kernel_name, **kwargs):
+            import papermill.engines as engines
+
+            saved, engines.PapermillNotebookClient = engines.PapermillNotebookClient, Client
+            try:
+                return super().execute_managed_notebook(nb_man, kernel_name, **kwargs)
+            finally:
+                engines.PapermillNotebookClient = saved
+
+    papermill_engines.register("chapter18", Engine)
+    env = os.environ.pop("CHAPTER18_FIGURES", None)  # a variant writes and checks no figure
+    try:
+        papermill.execute_notebook(
+            str(src), str(dest), parameters=parameters, cwd=str(src.resolve().parent),
+            engine_name="chapter18", kernel_name="python3", execution_timeout=timeout,
+            progress_bar=False,
+        )
+    finally:
+        if env is not None:
+            os.environ["CHAPTER18_FIGURES"] = env
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -237,7 +279,15 @@ def main(argv: list[str] | None = None) -> int:
     fp = sub.add_parser("from-py", help="percent-format script to notebook")
     fp.add_argument("src", type=Path)
     fp.add_argument("dest", type=Path)
+    va = sub.add_parser("variant", help="papermill: run SRC with settings changed into DEST")
+    va.add_argument("src", type=Path)
+    va.add_argument("dest", type=Path)
+    va.add_argument("-p", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
     args = parser.parse_args(argv)
+
+    if args.command == "variant":
+        variant(args.src, args.dest, {k: ast.literal_eval(v) for k, v in args.p})
+        return 0
 
     if args.command == "from-py":
         from_py(args.src, args.dest)

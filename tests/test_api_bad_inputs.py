@@ -159,8 +159,9 @@ class _Fixtures:
         return rollout(self.car, _expert_act, self.car.valley_start, 2, 8, _rng())
 
     # -- DAgger, SMILe, the comparison task
-    def dagger_with(self, **kw):
-        args = dict(
+    @cached_property
+    def interactive_fields(self):  # the fields DAgger and SMILe share
+        return dict(
             problem=self.car,
             bc=self.bc,
             k_max=2,
@@ -170,27 +171,16 @@ class _Fixtures:
             expert=mountain_car_expert,
             policy=self.policy,
         )
-        args.update(kw)
-        return DataSetAggregation(**args)
+
+    def dagger_with(self, **kw):
+        return DataSetAggregation(**{**self.interactive_fields, **kw})
 
     @cached_property
     def dagger(self):
         return self.dagger_with()
 
     def smile_with(self, **kw):
-        args = dict(
-            problem=self.car,
-            bc=self.bc,
-            k_max=2,
-            m=2,
-            d=5,
-            b=self.car.valley_start,
-            beta=0.3,
-            expert=mountain_car_expert,
-            policy=self.policy,
-        )
-        args.update(kw)
-        return SMILe(**args)
+        return SMILe(**{**self.interactive_fields, "beta": 0.3, **kw})
 
     @cached_property
     def smile(self):
@@ -563,6 +553,11 @@ CASES: dict[str, list[tuple[str, Callable]]] = {
         ),
     ],
     "Trajectories.demonstrations": [("n_actions", lambda: fx.traj.demonstrations(0))],
+    "Trajectories.select": [
+        ("rows", lambda: fx.traj.select([0, 5])),
+        ("rows", lambda: fx.traj.select(np.ones(3, dtype=bool))),
+        ("rows", lambda: fx.traj.select("first")),
+    ],
     "rollout": [
         ("m", lambda: rollout(fx.car, _expert_act, fx.car.valley_start, 0, 5, _rng())),
         ("act", lambda: rollout(fx.car, None, fx.car.valley_start, 2, 5, _rng())),

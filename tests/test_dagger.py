@@ -16,36 +16,26 @@ from chapter18.data.demonstrations import Demonstrations
 EXPERT = c18.mountain_car_expert
 
 
-@pytest.fixture
-def car():
-    problem = c18.MountainCar()
-    policy = c18.SoftmaxPolicy(c18.mountain_car_features, 3, 7)
-    return SimpleNamespace(
-        problem=problem,
-        policy=policy,
-        b=problem.valley_start,
-        bc=c18.BehavioralCloning(0.1, 10, policy.grad_log_pi),
-    )
-
-
-def _dagger(car, **changes):
+def _dagger(car_example, **changes):
     fields = dict(
-        problem=car.problem,
-        bc=car.bc,
+        problem=car_example.problem,
+        bc=car_example.bc,
         k_max=3,
         m=5,
         d=300,
-        b=car.b,
+        b=car_example.b,
         expert=EXPERT,
-        policy=car.policy,
+        policy=car_example.policy,
     )
     fields.update(changes)
     return DataSetAggregation(**fields)
 
 
-def _start(car, rng):
-    S = car.b(rng, 5)  # the initial D of Example 18.3: the expert's labels at 5 valley starts
-    return Demonstrations(S, EXPERT(S), 3), car.policy.initial_theta()
+def _start(car_example, rng):
+    S = car_example.b(
+        rng, 5
+    )  # the initial D of Example 18.3: the expert's labels at 5 valley starts
+    return Demonstrations(S, EXPERT(S), 3), car_example.policy.initial_theta()
 
 
 def _history(alg, D, theta, rng):
@@ -53,26 +43,26 @@ def _history(alg, D, theta, rng):
 
 
 # ------------------------------------------------------------------------- the algorithm
-def test_first_fit_equals_plain_bc(car, rng):
-    D0, theta0 = _start(car, rng)
-    history = _history(_dagger(car), D0, theta0, rng)
+def test_first_fit_equals_plain_bc(car_example, rng):
+    D0, theta0 = _start(car_example, rng)
+    history = _history(_dagger(car_example), D0, theta0, rng)
     assert [it.k for it in history] == [1, 2, 3] and all(
         isinstance(it, DAggerIteration) for it in history
     )
-    np.testing.assert_array_equal(history[0].theta, car.bc.optimize(D0, theta0))
+    np.testing.assert_array_equal(history[0].theta, car_example.bc.optimize(D0, theta0))
     assert (
         history[0].rollouts is None
         and history[0].n_D == len(D0)
         and np.isnan(history[0].expert_fraction)
     )
     # k_max = 1 is behavioral cloning alone
-    only = _dagger(car, k_max=1).optimize(D0, theta0, np.random.default_rng(0))
-    np.testing.assert_array_equal(only, car.bc.optimize(D0, theta0))
+    only = _dagger(car_example, k_max=1).optimize(D0, theta0, np.random.default_rng(0))
+    np.testing.assert_array_equal(only, car_example.bc.optimize(D0, theta0))
 
 
-def test_data_set_grows_by_exactly_the_visited_states_and_keeps_earlier_pairs(car, rng):
-    D0, theta0 = _start(car, rng)
-    history = _history(_dagger(car, k_max=4), D0, theta0, rng)
+def test_data_set_grows_by_exactly_the_visited_states_and_keeps_earlier_pairs(car_example, rng):
+    D0, theta0 = _start(car_example, rng)
+    history = _history(_dagger(car_example, k_max=4), D0, theta0, rng)
     previous = history[0].D
     for it in history[1:]:
         visited = it.rollouts.visited_states()
@@ -83,34 +73,34 @@ def test_data_set_grows_by_exactly_the_visited_states_and_keeps_earlier_pairs(ca
         np.testing.assert_array_equal(it.D.states[len(previous) :], visited)
         np.testing.assert_array_equal(it.D.actions[len(previous) :], EXPERT(visited))
         # no terminal state is labelled: the goal is absorbing and ends a rollout
-        assert not car.problem.is_terminal(visited).any()
+        assert not car_example.problem.is_terminal(visited).any()
         previous = it.D
 
 
-def test_each_fit_is_warm_started_bc_on_the_whole_aggregated_set(car, rng):
-    D0, theta0 = _start(car, rng)
-    dagger = _dagger(car, k_max=4)
+def test_each_fit_is_warm_started_bc_on_the_whole_aggregated_set(car_example, rng):
+    D0, theta0 = _start(car_example, rng)
+    dagger = _dagger(car_example, k_max=4)
     history = _history(dagger, D0, theta0, rng)
     for before, it in zip(history, history[1:], strict=False):
         np.testing.assert_allclose(
-            it.theta, car.bc.optimize(it.D, before.theta), rtol=0, atol=1e-12
+            it.theta, car_example.bc.optimize(it.D, before.theta), rtol=0, atol=1e-12
         )
     # optimize consumes the same generator: the book's return value is the last theta
     rng2 = np.random.default_rng(20221)
-    D0, theta0 = _start(car, rng2)
+    D0, theta0 = _start(car_example, rng2)
     np.testing.assert_array_equal(dagger.optimize(D0, theta0, rng2), history[-1].theta)
 
 
-def test_an_int_seed_gives_what_default_rng_of_it_gives(car):
-    D0, theta0 = _start(car, np.random.default_rng(1))
-    a = _dagger(car).optimize(D0, theta0, 7)
-    b = _dagger(car).optimize(D0, theta0, np.random.default_rng(7))
+def test_an_int_seed_gives_what_default_rng_of_it_gives(car_example):
+    D0, theta0 = _start(car_example, np.random.default_rng(1))
+    a = _dagger(car_example).optimize(D0, theta0, 7)
+    b = _dagger(car_example).optimize(D0, theta0, np.random.default_rng(7))
     np.testing.assert_array_equal(a, b)
 
 
-def test_the_learner_drives_the_rollouts_with_the_books_zero_mixing(car, rng):
-    D0, theta0 = _start(car, rng)
-    history = _history(_dagger(car), D0, theta0, rng)
+def test_the_learner_drives_the_rollouts_with_the_books_zero_mixing(car_example, rng):
+    D0, theta0 = _start(car_example, rng)
+    history = _history(_dagger(car_example), D0, theta0, rng)
     for it in history[1:]:
         assert it.beta == 0.0 and it.expert_fraction == 0.0
         assert np.all(it.sources[it.rollouts.active] == 0)
@@ -120,12 +110,12 @@ def test_the_learner_drives_the_rollouts_with_the_books_zero_mixing(car, rng):
     assert 0.2 < np.mean(taken == EXPERT(visited)) < 0.6
 
 
-def test_rollouts_follow_the_learned_policy(car, rng):
+def test_rollouts_follow_the_learned_policy(car_example, rng):
     theta = np.zeros((3, 7))
     theta[2, 0] = theta[0, 1] = 8.0  # a sharp "accelerate in the direction of travel" policy
-    dagger = _dagger(car, k_max=2, bc=SimpleNamespace(optimize=lambda D, th: theta))
-    history = _history(dagger, _start(car, rng)[0], theta, np.random.default_rng(5))
-    again = _history(dagger, _start(car, rng)[0], theta, np.random.default_rng(5))
+    dagger = _dagger(car_example, k_max=2, bc=SimpleNamespace(optimize=lambda D, th: theta))
+    history = _history(dagger, _start(car_example, rng)[0], theta, np.random.default_rng(5))
+    again = _history(dagger, _start(car_example, rng)[0], theta, np.random.default_rng(5))
     tau = history[1].rollouts
     np.testing.assert_array_equal(tau.states, again[1].rollouts.states)
     s, a = tau.visited_states(), tau.taken_actions()
@@ -133,44 +123,54 @@ def test_rollouts_follow_the_learned_policy(car, rng):
     assert np.mean(a[moving] == EXPERT(s[moving])) > 0.99
 
 
-def test_final_policy_reaches_the_goal_from_the_valley(car):
+def test_final_policy_reaches_the_goal_from_the_valley(car_example):
     """Fixed seed: the final policy succeeds in >= 95% of 200 valley rollouts of depth 300."""
     rng = np.random.default_rng(20221)
-    D0, theta0 = _start(car, rng)
-    theta = _dagger(car, k_max=8).optimize(D0, theta0, rng)
+    D0, theta0 = _start(car_example, rng)
+    theta = _dagger(car_example, k_max=8).optimize(D0, theta0, rng)
     score = c18.rollout(
-        car.problem, car.policy.sampler(theta), car.b, 200, 300, np.random.default_rng(7)
+        car_example.problem,
+        car_example.policy.sampler(theta),
+        car_example.b,
+        200,
+        300,
+        np.random.default_rng(7),
     )
     assert score.success_rate >= 0.95, score.success_rate
     # the untrained policy (uniform) almost never makes it, so the test can fail
     untrained = c18.rollout(
-        car.problem, car.policy.sampler(theta0), car.b, 200, 300, np.random.default_rng(7)
+        car_example.problem,
+        car_example.policy.sampler(theta0),
+        car_example.b,
+        200,
+        300,
+        np.random.default_rng(7),
     )
     assert untrained.success_rate < 0.2
 
 
-def test_nothing_passed_in_is_modified(car, rng):
-    D0, theta0 = _start(car, rng)
+def test_nothing_passed_in_is_modified(car_example, rng):
+    D0, theta0 = _start(car_example, rng)
     states, actions = np.array(D0.states), np.array(D0.actions)
     theta = theta0.copy()
-    history = _history(_dagger(car), (states, actions), theta, rng)
+    history = _history(_dagger(car_example), (states, actions), theta, rng)
     np.testing.assert_array_equal(states, D0.states)
     np.testing.assert_array_equal(actions, D0.actions)
     np.testing.assert_array_equal(theta, theta0)
     assert len(history[-1].D) > len(D0)
 
 
-def test_same_seed_same_result(car):
+def test_same_seed_same_result(car_example):
     def run(seed):
         rng = np.random.default_rng(seed)
-        D0, theta0 = _start(car, rng)
-        return _dagger(car).optimize(D0, theta0, rng)
+        D0, theta0 = _start(car_example, rng)
+        return _dagger(car_example).optimize(D0, theta0, rng)
 
     np.testing.assert_array_equal(run(11), run(11))
     assert not np.array_equal(run(11), run(12))
 
 
-def test_the_inputs_are_checked_once_per_call(car, rng, monkeypatch):
+def test_the_inputs_are_checked_once_per_call(car_example, rng, monkeypatch):
     """The entry checks D and theta once; later iterations only check answers (expert, policy)."""
     import chapter18.algorithms.dagger as dagger_module
 
@@ -179,8 +179,8 @@ def test_the_inputs_are_checked_once_per_call(car, rng, monkeypatch):
     monkeypatch.setattr(
         dagger_module, "policy_theta", lambda *a, **k: calls.append(a[1:]) or real(*a, **k)
     )
-    D0, theta0 = _start(car, rng)
-    _history(_dagger(car, k_max=4), D0, theta0, rng)
+    D0, theta0 = _start(car_example, rng)
+    _history(_dagger(car_example, k_max=4), D0, theta0, rng)
     assert len(calls) == 1  # theta, at the entry; never again in the 3 later iterations
 
 
@@ -195,9 +195,9 @@ def test_geometric_mixing_schedule():
         GeometricMixing(-0.1)
 
 
-def test_expert_mixing_acts_as_the_expert_with_probability_beta(car, rng):
-    D0, theta0 = _start(car, rng)
-    history = _history(_dagger(car, k_max=4, beta=GeometricMixing(0.5)), D0, theta0, rng)
+def test_expert_mixing_acts_as_the_expert_with_probability_beta(car_example, rng):
+    D0, theta0 = _start(car_example, rng)
+    history = _history(_dagger(car_example, k_max=4, beta=GeometricMixing(0.5)), D0, theta0, rng)
     for it in history[1:]:
         n = int(it.rollouts.active.sum())
         assert it.beta == 0.5 ** (it.k - 1)
@@ -207,7 +207,7 @@ def test_expert_mixing_acts_as_the_expert_with_probability_beta(car, rng):
         taken, visited = it.rollouts.taken_actions(), it.rollouts.visited_states()
         np.testing.assert_array_equal(taken[by_expert], EXPERT(visited[by_expert]))
     # beta = 1: every action is the expert's, i.e. behavioral cloning on expert rollouts
-    bc_like = _history(_dagger(car, k_max=2, beta=1.0), D0, theta0, rng)[1]
+    bc_like = _history(_dagger(car_example, k_max=2, beta=1.0), D0, theta0, rng)[1]
     assert bc_like.expert_fraction == 1.0
     np.testing.assert_array_equal(
         bc_like.rollouts.taken_actions(), EXPERT(bc_like.rollouts.visited_states())
@@ -274,16 +274,16 @@ def test_dagger_and_smile_run_unchanged_on_a_two_action_four_dimensional_problem
 # ------------------------------------------------------------------------------ bad input
 @pytest.mark.parametrize("name", ["k_max", "m", "d"])
 @pytest.mark.parametrize("value", [0, -1, 2.5, "3", True, None])
-def test_sizes_must_be_positive_integers(car, name, value):
+def test_sizes_must_be_positive_integers(car_example, name, value):
     with pytest.raises(
         ValueError if isinstance(value, int) and not isinstance(value, bool) else TypeError,
         match=name,
     ):
-        _dagger(car, **{name: value})
+        _dagger(car_example, **{name: value})
 
 
-def test_numpy_integers_are_accepted(car):
-    assert _dagger(car, k_max=np.int64(2)).k_max == 2
+def test_numpy_integers_are_accepted(car_example):
+    assert _dagger(car_example, k_max=np.int64(2)).k_max == 2
 
 
 @pytest.mark.parametrize(
@@ -296,18 +296,18 @@ def test_numpy_integers_are_accepted(car):
         lambda s: None,
     ],
 )
-def test_an_expert_returning_invalid_actions_is_named(car, rng, expert):
-    D0, theta0 = _start(car, rng)
+def test_an_expert_returning_invalid_actions_is_named(car_example, rng, expert):
+    D0, theta0 = _start(car_example, rng)
     with pytest.raises(ValueError, match="expert"):
-        _dagger(car, expert=expert, d=20).optimize(D0, theta0, rng)
+        _dagger(car_example, expert=expert, d=20).optimize(D0, theta0, rng)
 
 
-def test_an_expert_invalid_only_while_mixed_in_is_named(car, rng):
-    D0, theta0 = _start(car, rng)
+def test_an_expert_invalid_only_while_mixed_in_is_named(car_example, rng):
+    D0, theta0 = _start(car_example, rng)
     broken = lambda s: np.full(len(s), 7)  # noqa: E731
     with pytest.raises(ValueError, match="expert"):
         # the labels come after the rollout: the error comes from the expert's mixed-in actions
-        _dagger(car, expert=broken, beta=0.5, d=20).optimize(D0, theta0, rng)
+        _dagger(car_example, expert=broken, beta=0.5, d=20).optimize(D0, theta0, rng)
 
 
 @pytest.mark.parametrize(
@@ -320,51 +320,51 @@ def test_an_expert_invalid_only_while_mixed_in_is_named(car, rng):
         lambda rng, m: None,
     ],
 )
-def test_a_b_that_does_not_produce_states_is_named(car, rng, b):
-    D0, theta0 = _start(car, rng)
+def test_a_b_that_does_not_produce_states_is_named(car_example, rng, b):
+    D0, theta0 = _start(car_example, rng)
     with pytest.raises(ValueError, match="b"):
-        _dagger(car, b=b).optimize(D0, theta0, rng)
+        _dagger(car_example, b=b).optimize(D0, theta0, rng)
 
 
 @pytest.mark.parametrize("b", [np.zeros((3, 2)), np.zeros((2, 5)), "valley", 3.0])
-def test_an_array_b_is_checked_at_construction(car, b):
+def test_an_array_b_is_checked_at_construction(car_example, b):
     with pytest.raises(ValueError, match="b"):
-        _dagger(car, b=b, m=2)
+        _dagger(car_example, b=b, m=2)
 
 
-def test_an_array_b_of_m_states_is_used_as_the_starts(car, rng):
+def test_an_array_b_of_m_states_is_used_as_the_starts(car_example, rng):
     starts = np.array([[-0.5, 0.0], [-0.4, 0.01]])
-    D0, theta0 = _start(car, rng)
-    history = _history(_dagger(car, b=starts, m=2, k_max=2), D0, theta0, rng)
+    D0, theta0 = _start(car_example, rng)
+    history = _history(_dagger(car_example, b=starts, m=2, k_max=2), D0, theta0, rng)
     np.testing.assert_array_equal(history[1].rollouts.states[:, 0], starts)
 
 
-def test_other_bad_pieces_are_named(car, rng):
-    D0, theta0 = _start(car, rng)
+def test_other_bad_pieces_are_named(car_example, rng):
+    D0, theta0 = _start(car_example, rng)
     with pytest.raises(TypeError, match="problem"):
-        _dagger(car, problem=object())
+        _dagger(car_example, problem=object())
     with pytest.raises(TypeError, match="bc"):
-        _dagger(car, bc=lambda D, theta: theta)
+        _dagger(car_example, bc=lambda D, theta: theta)
     with pytest.raises(TypeError, match="expert"):
-        _dagger(car, expert=3)
+        _dagger(car_example, expert=3)
     with pytest.raises(TypeError, match="policy"):
-        _dagger(car, policy=lambda theta, s: s)
+        _dagger(car_example, policy=lambda theta, s: s)
     with pytest.raises(ValueError, match="beta"):
-        _dagger(car, beta=1.5)
+        _dagger(car_example, beta=1.5)
     with pytest.raises(TypeError, match="beta"):
-        _dagger(car, beta="often")
+        _dagger(car_example, beta="often")
     with pytest.raises(ValueError, match="beta"):
-        _dagger(car, beta=lambda k: 2.0).optimize(D0, theta0, rng)
+        _dagger(car_example, beta=lambda k: 2.0).optimize(D0, theta0, rng)
     with pytest.raises(TypeError, match="rng"):
-        _dagger(car).optimize(D0, theta0, 42.0)
+        _dagger(car_example).optimize(D0, theta0, 42.0)
     with pytest.raises(ValueError, match="D"):
-        _dagger(car).optimize((np.zeros((0, 2)), np.zeros(0, dtype=int)), theta0, rng)
+        _dagger(car_example).optimize((np.zeros((0, 2)), np.zeros(0, dtype=int)), theta0, rng)
     with pytest.raises(ValueError, match="D"):
-        _dagger(car).optimize((np.zeros((4, 3)), np.zeros(4, dtype=int)), theta0, rng)
+        _dagger(car_example).optimize((np.zeros((4, 3)), np.zeros(4, dtype=int)), theta0, rng)
     with pytest.raises(ValueError, match="actions"):
-        _dagger(car).optimize((np.zeros((4, 2)), np.full(4, 5)), theta0, rng)
+        _dagger(car_example).optimize((np.zeros((4, 2)), np.full(4, 5)), theta0, rng)
     with pytest.raises(ValueError, match="theta"):
-        _dagger(car).optimize(D0, np.full((3, 7), np.nan), rng)
+        _dagger(car_example).optimize(D0, np.full((3, 7), np.nan), rng)
 
 
 def test_the_export_resolves():

@@ -49,6 +49,11 @@ def test_trajectory_accessors(mountain_car, rng):
     assert not mountain_car.is_terminal(run.visited_states()).any()
     final = run.states[np.arange(5), run.steps]
     assert mountain_car.is_terminal(final).all()
+    for rows in (slice(2), np.array([4, 0]), run.steps > np.median(run.steps)):
+        part = run.select(rows)  # a subset of the rollouts, every array cut alike
+        for name in ("states", "actions", "active", "rewards"):
+            np.testing.assert_array_equal(getattr(part, name), getattr(run, name)[rows])
+        np.testing.assert_array_equal(part.steps, run.steps[rows])
 
 
 def test_rollout_is_reproducible(mountain_car):

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
@@ -19,30 +17,17 @@ from chapter18.policies.mixture import (
 BETA = 0.3
 
 
-@pytest.fixture
-def task():
-    problem = c18.MountainCar()
-    policy = c18.SoftmaxPolicy(c18.mountain_car_features, 3, 7)
-    return SimpleNamespace(
-        problem=problem,
-        policy=policy,
-        b=problem.valley_start,
-        bc=c18.BehavioralCloning(0.1, 10, policy.grad_log_pi),
-        initial_theta=policy.initial_theta,
-    )
-
-
-def _smile(task, **changes):
+def _smile(car_example, **changes):
     fields = dict(
-        problem=task.problem,
-        bc=task.bc,
+        problem=car_example.problem,
+        bc=car_example.bc,
         k_max=3,
         m=5,
         d=300,
-        b=task.b,
+        b=car_example.b,
         beta=BETA,
         expert=c18.mountain_car_expert,
-        policy=task.policy,
+        policy=car_example.policy,
     )
     fields.update(changes)
     return SMILe(**fields)
@@ -74,9 +59,11 @@ def test_book_indexing_keeps_iteration_two_pure_expert_paper_does_not():
 
 
 @pytest.mark.parametrize("indexing", ["book", "paper"])
-def test_the_run_uses_those_mixtures_and_returns_the_books_Ps(task, rng, indexing):
+def test_the_run_uses_those_mixtures_and_returns_the_books_Ps(car_example, rng, indexing):
     K = 4
-    history = list(_smile(task, k_max=K, indexing=indexing).iterates(task.initial_theta(), rng))
+    history = list(
+        _smile(car_example, k_max=K, indexing=indexing).iterates(car_example.initial_theta(), rng)
+    )
     assert [it.k for it in history] == [1, 2, 3, 4] and all(
         isinstance(it, SMILeIteration) for it in history
     )
@@ -97,33 +84,33 @@ def test_the_run_uses_those_mixtures_and_returns_the_books_Ps(task, rng, indexin
     assert pure[:2] == ([True, True] if indexing == "book" else [True, False])
 
 
-def test_each_component_is_trained_on_its_own_fresh_data_set(task, rng):
-    history = list(_smile(task).iterates(task.initial_theta(), rng))
-    previous = task.initial_theta()
+def test_each_component_is_trained_on_its_own_fresh_data_set(car_example, rng):
+    history = list(_smile(car_example).iterates(car_example.initial_theta(), rng))
+    previous = car_example.initial_theta()
     for it in history:
         visited = it.rollouts.visited_states()
         np.testing.assert_array_equal(it.D.states, visited)  # fresh: only this iteration's states
         np.testing.assert_array_equal(it.D.actions, c18.mountain_car_expert(visited))
         np.testing.assert_allclose(
-            it.thetas[-1], task.bc.optimize(it.D, previous), rtol=0, atol=1e-12
+            it.thetas[-1], car_example.bc.optimize(it.D, previous), rtol=0, atol=1e-12
         )
         previous = it.thetas[-1]
 
 
-def test_the_learned_policy_is_the_components_weighted_by_Ps_without_the_expert(task, rng):
-    it = list(_smile(task).iterates(task.initial_theta(), rng))[-1]
+def test_the_learned_policy_is_the_components_weighted_by_Ps_without_the_expert(car_example, rng):
+    it = list(_smile(car_example).iterates(car_example.initial_theta(), rng))[-1]
     learned = it.learned_policy()
     assert learned.expert_probability == 0.0 and learned.k == 3
     np.testing.assert_array_equal(learned.weights, it.Ps)
-    s = task.problem.uniform_start(rng, 20)
+    s = car_example.problem.uniform_start(rng, 20)
     expected = sum(
-        w * task.policy.probabilities(th, s) for w, th in zip(it.Ps, it.thetas, strict=False)
+        w * car_example.policy.probabilities(th, s) for w, th in zip(it.Ps, it.thetas, strict=False)
     )
     np.testing.assert_allclose(learned.probabilities(s), expected, atol=1e-12)
 
 
-def test_who_acted_is_recorded_and_the_expert_acts_as_the_expert(task, rng):
-    for it in _smile(task, k_max=4, beta=0.5).iterates(task.initial_theta(), rng):
+def test_who_acted_is_recorded_and_the_expert_acts_as_the_expert(car_example, rng):
+    for it in _smile(car_example, k_max=4, beta=0.5).iterates(car_example.initial_theta(), rng):
         active = it.rollouts.active
         assert np.all(it.sources[~active] == -2)
         src = it.sources[active]
@@ -137,10 +124,10 @@ def test_who_acted_is_recorded_and_the_expert_acts_as_the_expert(task, rng):
         assert abs(it.expert_fraction - p) <= 4 * np.sqrt(p * (1 - p) / n) + 1e-12
 
 
-def test_optimize_returns_Ps_and_thetas_and_modifies_nothing(task):
-    theta0 = task.initial_theta()
+def test_optimize_returns_Ps_and_thetas_and_modifies_nothing(car_example):
+    theta0 = car_example.initial_theta()
     keep = theta0.copy()
-    smile = _smile(task)
+    smile = _smile(car_example)
     Ps, thetas = smile.optimize(theta0, np.random.default_rng(4))
     last = list(smile.iterates(theta0, 4))[-1]  # an int seed: what default_rng(4) gives
     np.testing.assert_array_equal(Ps, last.Ps)
@@ -151,16 +138,16 @@ def test_optimize_returns_Ps_and_thetas_and_modifies_nothing(task):
 
 
 # -------------------------------------------------------------------------- the mixed policy
-def _mixture(task, k=3, p_e=0.4, seed=0):
+def _mixture(car_example, k=3, p_e=0.4, seed=0):
     rng = np.random.default_rng(seed)
     thetas = [rng.normal(size=(3, 7)) for _ in range(k)]
     w = np.array([0.5, 0.3, 0.2])[:k]
-    return MixedPolicy(task.policy, thetas, w / w.sum(), p_e, c18.mountain_car_expert)
+    return MixedPolicy(car_example.policy, thetas, w / w.sum(), p_e, c18.mountain_car_expert)
 
 
-def test_the_mixture_samples_its_sources_with_the_stated_frequencies(task):
+def test_the_mixture_samples_its_sources_with_the_stated_frequencies(car_example):
     """n = 200 000 draws; every frequency within 4.5 binomial standard errors."""
-    mix = _mixture(task)
+    mix = _mixture(car_example)
     n = 200_000
     _, sources = mix.act_with_sources(np.tile([[-0.5, 0.02]], (n, 1)), np.random.default_rng(99))
     expected = {EXPERT: 0.4, 0: 0.6 * 0.5, 1: 0.6 * 0.3, 2: 0.6 * 0.2}
@@ -170,9 +157,9 @@ def test_the_mixture_samples_its_sources_with_the_stated_frequencies(task):
     assert set(np.unique(sources)) == set(expected)
 
 
-def test_the_mixture_acts_with_its_stated_action_distribution(task):
+def test_the_mixture_acts_with_its_stated_action_distribution(car_example):
     """Many copies of three states: action frequencies match ``probabilities`` (4.5 s.e.)."""
-    mix = _mixture(task)
+    mix = _mixture(car_example)
     states = np.array([[-0.5, 0.02], [-0.9, -0.03], [0.2, 0.0]])
     n = 40_000
     batch = np.repeat(states, n, axis=0)
@@ -187,19 +174,19 @@ def test_the_mixture_acts_with_its_stated_action_distribution(task):
     assert P[0, 2] >= 0.4 and P[1, 0] >= 0.4
 
 
-def test_pure_expert_and_learned_mixtures(task, rng):
-    expert_only = MixedPolicy(task.policy, (), (), 1.0, c18.mountain_car_expert)
-    s = task.problem.uniform_start(rng, 50)
+def test_pure_expert_and_learned_mixtures(car_example, rng):
+    expert_only = MixedPolicy(car_example.policy, (), (), 1.0, c18.mountain_car_expert)
+    s = car_example.problem.uniform_start(rng, 50)
     np.testing.assert_array_equal(expert_only.act(s, rng), c18.mountain_car_expert(s))
-    learned = MixedPolicy.learned(task.policy, [1.0], [np.zeros((3, 7))])
+    learned = MixedPolicy.learned(car_example.policy, [1.0], [np.zeros((3, 7))])
     np.testing.assert_allclose(learned.probabilities(s), 1 / 3)
     assert learned.expert is None and learned.n_actions == 3
 
 
-def test_the_mixture_does_not_change_what_it_was_given(task):
+def test_the_mixture_does_not_change_what_it_was_given(car_example):
     thetas = [np.ones((3, 7)), np.zeros((3, 7))]
     w = np.array([0.7, 0.3])
-    mix = MixedPolicy(task.policy, thetas, w)
+    mix = MixedPolicy(car_example.policy, thetas, w)
     thetas[0][0, 0] = 5.0
     w[0] = 0.0
     assert mix.thetas[0][0, 0] == 1.0 and mix.weights[0] == 0.7
@@ -209,62 +196,62 @@ def test_the_mixture_does_not_change_what_it_was_given(task):
 
 # ------------------------------------------------------------------------------ bad input
 @pytest.mark.parametrize("beta", [0.0, 1.0, -0.1, 1.5, float("nan"), float("inf")])
-def test_beta_must_lie_in_the_open_unit_interval(task, beta):
+def test_beta_must_lie_in_the_open_unit_interval(car_example, beta):
     with pytest.raises(ValueError, match="beta"):
-        _smile(task, beta=beta)
+        _smile(car_example, beta=beta)
     with pytest.raises(ValueError, match="beta"):
         mixing_probabilities(2, beta)
 
 
 @pytest.mark.parametrize("name", ["k_max", "m", "d"])
 @pytest.mark.parametrize("value", [0, -3, 1.5, "2", False])
-def test_sizes_must_be_positive_integers(task, name, value):
+def test_sizes_must_be_positive_integers(car_example, name, value):
     with pytest.raises(
         ValueError if isinstance(value, int) and not isinstance(value, bool) else TypeError,
         match=name,
     ):
-        _smile(task, **{name: value})
+        _smile(car_example, **{name: value})
 
 
-def test_other_bad_input_is_named(task, rng):
-    theta0 = task.initial_theta()
+def test_other_bad_input_is_named(car_example, rng):
+    theta0 = car_example.initial_theta()
     with pytest.raises(ValueError, match="indexing"):
-        _smile(task, indexing="Ross")
+        _smile(car_example, indexing="Ross")
     with pytest.raises(ValueError, match="indexing"):
         mixing_probabilities(2, BETA, "ross")
     with pytest.raises(ValueError, match="expert"):
-        _smile(task, expert=lambda s: np.full(len(s), 9), d=20).optimize(theta0, rng)
+        _smile(car_example, expert=lambda s: np.full(len(s), 9), d=20).optimize(theta0, rng)
     with pytest.raises(ValueError, match="b"):
-        _smile(task, b=lambda rng, m: np.zeros((m, 1))).optimize(theta0, rng)
+        _smile(car_example, b=lambda rng, m: np.zeros((m, 1))).optimize(theta0, rng)
     with pytest.raises(ValueError, match="D"):  # every start at the goal: nothing to label, D empty
-        _smile(task, b=lambda rng, m: np.tile([0.6, 0.0], (m, 1))).optimize(theta0, rng)
+        _smile(car_example, b=lambda rng, m: np.tile([0.6, 0.0], (m, 1))).optimize(theta0, rng)
     with pytest.raises(TypeError, match="problem"):
-        _smile(task, problem="mountain car")
+        _smile(car_example, problem="mountain car")
     with pytest.raises(TypeError, match="policy"):
-        _smile(task, policy=None)
+        _smile(car_example, policy=None)
     with pytest.raises(TypeError, match="rng"):
-        _smile(task).optimize(theta0, None)
+        _smile(car_example).optimize(theta0, None)
     with pytest.raises(ValueError, match="theta"):
-        _smile(task).optimize(np.array([]), rng)
+        _smile(car_example).optimize(np.array([]), rng)
 
 
-def test_mixed_policy_bad_input_is_named(task):
+def test_mixed_policy_bad_input_is_named(car_example):
     theta = [np.zeros((3, 7))]
     with pytest.raises(ValueError, match="weights"):
-        MixedPolicy(task.policy, theta * 2, [0.5, 0.6])
+        MixedPolicy(car_example.policy, theta * 2, [0.5, 0.6])
     with pytest.raises(ValueError, match="weights"):
-        MixedPolicy(task.policy, theta * 2, [1.0])
+        MixedPolicy(car_example.policy, theta * 2, [1.0])
     with pytest.raises(ValueError, match="expert_probability"):
-        MixedPolicy(task.policy, theta, [1.0], 1.5, c18.mountain_car_expert)
+        MixedPolicy(car_example.policy, theta, [1.0], 1.5, c18.mountain_car_expert)
     with pytest.raises(ValueError, match="expert"):
-        MixedPolicy(task.policy, theta, [1.0], 0.5)
+        MixedPolicy(car_example.policy, theta, [1.0], 0.5)
     with pytest.raises(ValueError, match="expert_probability"):
-        MixedPolicy(task.policy, (), (), 0.5, c18.mountain_car_expert)
+        MixedPolicy(car_example.policy, (), (), 0.5, c18.mountain_car_expert)
     with pytest.raises(TypeError, match="thetas"):
-        MixedPolicy(task.policy, np.zeros((2, 3, 7)), [0.5, 0.5])
+        MixedPolicy(car_example.policy, np.zeros((2, 3, 7)), [0.5, 0.5])
     with pytest.raises(ValueError, match="thetas"):
-        MixedPolicy(task.policy, [np.full((3, 7), np.nan)], [1.0])
-    mix = MixedPolicy(task.policy, theta, [1.0])
+        MixedPolicy(car_example.policy, [np.full((3, 7), np.nan)], [1.0])
+    mix = MixedPolicy(car_example.policy, theta, [1.0])
     with pytest.raises(ValueError, match="states"):
         mix.act(np.zeros(2), np.random.default_rng(0))
     with pytest.raises(ValueError, match="states"):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -182,29 +183,6 @@ def surrogate_reward(discriminator: Discriminator, phi, X) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------ discriminator inputs
-def _pair_block(inputs, trajectories, n_actions: int) -> tuple[np.ndarray, np.ndarray]:
-    """psi of every step, (m, d, q'), and which steps count, (m, d): active steps get psi(s, a);
-    with ``absorbing``, steps after the goal get 1 in the absorbing column (only) and count."""
-    if not isinstance(trajectories, Trajectories):
-        raise TypeError("trajectories must be Trajectories (e.g. from chapter18.rollout)")
-    S, A, act = trajectories.states, trajectories.actions, trajectories.active
-    if A.size == 0 or (act.any() and (A[act].min() < 0 or A[act].max() >= n_actions)):
-        raise ValueError("trajectories must hold at least one step, with actions in "
-                         f"0..{n_actions - 1} where active")
-    q, (m, d) = inputs.n_features, A.shape
-    X = np.zeros((m, d, q + (1 if inputs.absorbing else 0)))
-    if act.any():
-        P = np.asarray(inputs.psi(S[:, :-1][act], A[act]), dtype=float)
-        if P.shape != (int(act.sum()), q) or not np.all(np.isfinite(P)):
-            raise ValueError("psi(states, actions) must return finite features of shape "
-                             f"({int(act.sum())}, {q}), got {P.shape}")
-        X[act, :q] = P
-    if not inputs.absorbing:
-        return X, act.copy()
-    X[~act, q] = 1.0
-    return X, np.ones((m, d), dtype=bool)
-
-
 @dataclass(frozen=True)
 class StateActionPairs:
     """The discriminator sees one pair at a time: x_t = [psi(s_t, a_t), absorbing_t].
@@ -221,8 +199,27 @@ class StateActionPairs:
     n_inputs = property(lambda self: self.n_features + (1 if self.absorbing else 0))
 
     def __call__(self, trajectories: Trajectories, n_actions: int = 3):
-        """Inputs of every step, (m, d, n_inputs), and which steps count, (m, d)."""
-        return _pair_block(self, trajectories, n_actions)
+        """psi of every step, (m, d, n_inputs), and which steps count, (m, d): active steps get
+        psi(s, a); with ``absorbing``, steps after the goal get 1 in the absorbing column (only)
+        and count."""
+        if not isinstance(trajectories, Trajectories):
+            raise TypeError("trajectories must be Trajectories (e.g. from chapter18.rollout)")
+        S, A, act = trajectories.states, trajectories.actions, trajectories.active
+        if A.size == 0 or (act.any() and (A[act].min() < 0 or A[act].max() >= n_actions)):
+            raise ValueError("trajectories must hold at least one step, with actions in "
+                             f"0..{n_actions - 1} where active")
+        q, (m, d) = self.n_features, A.shape
+        X = np.zeros((m, d, self.n_inputs))
+        if act.any():
+            P = np.asarray(self.psi(S[:, :-1][act], A[act]), dtype=float)
+            if P.shape != (int(act.sum()), q) or not np.all(np.isfinite(P)):
+                raise ValueError("psi(states, actions) must return finite features of shape "
+                                 f"({int(act.sum())}, {q}), got {P.shape}")
+            X[act, :q] = P
+        if not self.absorbing:
+            return X, act.copy()
+        X[~act, q] = 1.0
+        return X, np.ones((m, d), dtype=bool)
 
     def pair_inputs(self, states, actions) -> np.ndarray:
         """x = [psi(s, a), 0] for any pairs (not at the goal), (n, n_inputs), to map C_phi.
@@ -257,24 +254,31 @@ class TrajectoryWindows:
 
     def __post_init__(self) -> None:
         check_positive_int("length", self.length)
-        check_callable("psi", self.psi)
-        check_positive_int("n_features", self.n_features)
+        _ = self.pairs  # built now: a bad psi or n_features fails at construction
 
-    n_inputs = property(lambda self: self.length * (self.n_features + (1 if self.absorbing else 0)))
+    @cached_property
+    def pairs(self) -> StateActionPairs:
+        """The pair inputs that a window strings together."""
+        return StateActionPairs(self.psi, self.n_features, self.absorbing)
+
+    n_inputs = property(lambda self: self.length * self.pairs.n_inputs)
 
     def __call__(self, trajectories: Trajectories, n_actions: int = 3):
         """Inputs of every step, (m, d, n_inputs), and which steps count, (m, d)."""
-        X, valid = _pair_block(self, trajectories, n_actions)
+        X, valid = self.pairs(trajectories, n_actions)
         t = np.arange(X.shape[1])
         lags = [np.maximum(t - (self.length - 1 - j), 0) for j in range(self.length)]
         return np.concatenate([X[:, idx] for idx in lags], axis=2), valid
+
+
+_INPUTS = (StateActionPairs, TrajectoryWindows)
 
 
 def expert_inputs(inputs, D, n_actions: int = 3, d: int | None = None) -> np.ndarray:
     """The discriminator inputs of the expert's data set D (Trajectories), (n, n_inputs); with
     ``d`` and an absorbing goal, D must have the rollouts' depth d (both count d steps).
     Book: the samples (s, a) ~ D of Eq. 18.19."""
-    if not isinstance(inputs, (StateActionPairs, TrajectoryWindows)):
+    if not isinstance(inputs, _INPUTS):
         raise TypeError("inputs must be StateActionPairs or TrajectoryWindows")
     if not isinstance(D, Trajectories):
         raise TypeError("D must be the expert's Trajectories (chapter18.rollout): GAIL needs "
@@ -373,7 +377,7 @@ class GAIL:
         if not all(callable(f) for f in methods):
             raise TypeError("policy must have callable probabilities(theta, states) and "
                             "grad_log_pi(theta, a, s)")
-        if not isinstance(self.inputs, (StateActionPairs, TrajectoryWindows)):
+        if not isinstance(self.inputs, _INPUTS):
             raise TypeError("inputs must be StateActionPairs or TrajectoryWindows")
         if self.discriminator is None:
             object.__setattr__(self, "discriminator", Discriminator(self.inputs.n_inputs))

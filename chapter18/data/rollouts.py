@@ -88,29 +88,33 @@ class Trajectories:
         """The actions taken at ``visited_states()``, (n,). Book: Algorithms 18.2 to 18.4."""
         return self.actions[self.active]
 
+    def select(self, rows) -> Trajectories:
+        """The rollouts ``rows`` (an index array, a slice or a mask of length m) as Trajectories.
+        Book: a subset of the rollouts tau (to show or to score)."""
+        try:
+            rows = np.arange(self.m)[rows]
+        except (IndexError, TypeError) as exc:
+            raise ValueError(f"rows must select among the {self.m} rollouts: {exc}") from None
+        return Trajectories(self.states[rows], self.actions[rows], self.active[rows],
+                            self.rewards[rows])
+
 
 def sample_starts(b, rng: np.random.Generator, m: int, state_dim: int,
                   name: str = "b") -> np.ndarray:
     """Start states from ``b``: a callable b(rng, m) or an array of m states; checked.
     Book: s ~ b, the start of every rollout in Algorithms 18.2 to 18.4."""
     m = check_positive_int("m", m)
-    if callable(b):
-        starts = b(rng, m)
-        try:
-            starts = check_states(f"{name}(rng, m)", starts, state_dim)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{name} must produce states of shape (m, {state_dim}): "
-                             f"{exc}") from None
-        if starts.shape[0] != m:
-            raise ValueError(f"{name}(rng, {m}) must return {m} states, got {starts.shape[0]}")
-        return starts
+    given = callable(b)  # a sampler b(rng, m), else the start states themselves
+    starts = b(rng, m) if given else b
     try:
-        starts = check_states(name, b, state_dim)
+        starts = check_states(f"{name}(rng, m)" if given else name, starts, state_dim)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a callable b(rng, m) or an array of start states "
-                         f"(m, {state_dim}): {exc}") from None
+        kind = "produce states of shape" if given else (
+            "be a callable b(rng, m) or an array of start states")
+        raise ValueError(f"{name} must {kind} (m, {state_dim}): {exc}") from None
     if starts.shape[0] != m:
-        raise ValueError(f"{name} holds {starts.shape[0]} start states but m = {m}")
+        raise ValueError(f"{name}(rng, {m}) must return {m} states, got {starts.shape[0]}"
+                         if given else f"{name} holds {starts.shape[0]} start states but m = {m}")
     return starts
 
 

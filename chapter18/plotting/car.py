@@ -48,18 +48,19 @@ def new_figure(width: float, height: float, nrows: int = 1, ncols: int = 1, **su
     return fig, axes
 
 
-def pin_layout(fig: Figure) -> Figure:
+def pin_layout(fig: Figure, ticks: bool = True) -> Figure:
     """Lay ``fig`` out once and pin it, so that redrawing it only renders (an explorer's move): an
-    Agg canvas that keeps its renderer, no layout engine, fixed ticks, axis labels and titles.
-    Book: none (figure plumbing)."""
+    Agg canvas that keeps its renderer, no layout engine, fixed axis labels, titles and (unless
+    ``ticks=False``, for axes whose limits move) ticks. Book: none (figure plumbing)."""
     FigureCanvasAgg(fig)
     fig.draw_without_rendering()
     fig.set_layout_engine("none")
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
-            locs = axis.get_majorticklocs()
-            axis.set_major_formatter(FixedFormatter(axis.major.formatter.format_ticks(locs)))
-            axis.set_major_locator(FixedLocator(locs))
+            if ticks:
+                locs = axis.get_majorticklocs()
+                axis.set_major_formatter(FixedFormatter(axis.major.formatter.format_ticks(locs)))
+                axis.set_major_locator(FixedLocator(locs))
             xy = axis.label.get_transform().transform(axis.label.get_position())
             axis.set_label_coords(*ax.transAxes.inverted().transform(xy))
         ax.set_title(ax.get_title(), y=ax.title.get_position()[1], fontsize=ax.title.get_fontsize())

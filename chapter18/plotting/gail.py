@@ -9,7 +9,6 @@ from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
 
 from chapter18.algorithms.gail import GAIL, StateActionPairs, surrogate_reward
-from chapter18.data.rollouts import Trajectories
 from chapter18.plotting import car
 from chapter18.plotting.style import COLORS, FIELD_CMAP, cycle
 
@@ -108,8 +107,8 @@ def _draw_iteration(top, bottom, gail: GAIL, it, action: int, n_show: int, resol
         _field(top, gail.problem, C.reshape(X.shape), cmap="RdBu_r", vmin=0.0, vmax=1.0)
         top.set_title(title, fontsize=11)
         _field(bottom, gail.problem, P.reshape(X.shape), cmap=FIELD_CMAP, vmin=0.0, vmax=1.0)
-        shown = Trajectories(*(a[:n_show] for a in (t.states, t.actions, t.active, t.rewards)))
-        car.draw_trajectory_lines(bottom, shown, color="white", linewidth=1.0, alpha=0.9)
+        car.draw_trajectory_lines(bottom, t.select(slice(n_show)), color="white", linewidth=1.0,
+                                  alpha=0.9)
         bottom.set_title(bottom_title, fontsize=11)
     top.images[0].set_data(C.reshape(X.shape))
     bottom.images[0].set_data(P.reshape(X.shape))

@@ -36,6 +36,7 @@ from pathlib import Path
 import nbformat
 
 from tests.benchmarks.harness import Result
+from tests.tools.notebooks import NO_WIDGET_FRONTEND
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 MARK = "EXPLORER-LATENCY "
@@ -158,7 +159,7 @@ def _measure(path: Path) -> dict:
     client = NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
     )
-    client.comm_open_handlers = {"jupyter.widget": lambda msg: None}  # as tests/tools/notebooks.py
+    client.comm_open_handlers = dict(NO_WIDGET_FRONTEND)
     try:
         client.execute()
     except Exception as exc:  # a notebook being rewritten: report it, measure the others

@@ -12,6 +12,7 @@ from pathlib import Path
 import nbformat
 
 from tests.benchmarks.harness import Result
+from tests.tools.notebooks import NO_WIDGET_FRONTEND
 
 NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 TARGETS = {
@@ -34,7 +35,7 @@ def _execute(path: Path) -> float:
     client = NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
     )
-    client.comm_open_handlers = {"jupyter.widget": lambda msg: None}  # as tests/tools/notebooks.py
+    client.comm_open_handlers = dict(NO_WIDGET_FRONTEND)
     client.execute()
     return time.perf_counter() - start
 

@@ -62,6 +62,13 @@ VARIES_TAG = "output-varies"
 ROOT = Path(__file__).resolve().parents[2]
 
 
+# No frontend emulation of ipywidgets' Output widget: nbclient would answer the kernel's widget
+# messages on the shell channel while it awaits a reply on the same socket, which now and then
+# left it waiting forever after an `interact` cell. Widget state is not saved anyway (see
+# `normalize`), so nothing is lost.
+NO_WIDGET_FRONTEND = {"jupyter.widget": lambda msg: None}
+
+
 def normalize(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
     """Strip everything that changes from run to run or machine to machine."""
     nb.metadata = nbformat.from_dict({"kernelspec": KERNELSPEC, "language_info": LANGUAGE_INFO})
@@ -175,11 +182,7 @@ def execute(path: Path, timeout: int = 600, save: bool = True) -> tuple[str, flo
         allow_errors=True,
         resources={"metadata": {"path": str(path.parent)}},
     )
-    # No frontend emulation of ipywidgets' Output widget: nbclient would answer the kernel's
-    # widget messages on the shell channel while it awaits a reply on the same socket, which
-    # now and then left it waiting forever after an `interact` cell. Widget state is not saved
-    # anyway (see `normalize`), so nothing is lost.
-    client.comm_open_handlers = {"jupyter.widget": lambda msg: None}
+    client.comm_open_handlers = dict(NO_WIDGET_FRONTEND)
     client.execute()
     seconds = time.perf_counter() - start
     nb = normalize(nb)
@@ -229,34 +232,22 @@ def from_py(src: Path, dest: Path) -> None:
 def variant(src: Path, dest: Path, parameters: dict, timeout: int = 600) -> None:
     """Execute ``src`` with papermill, its ``parameters`` cell overridden, into ``dest``."""
     import papermill
-    from papermill.clientwrap import PapermillNotebookClient
-    from papermill.engines import NBClientEngine, papermill_engines
+    import papermill.engines as engines
 
-    class Client(PapermillNotebookClient):
+    class Client(engines.PapermillNotebookClient):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
-            self.comm_open_handlers = {"jupyter.widget": lambda msg: None}  # as in execute()
+            self.comm_open_handlers = dict(NO_WIDGET_FRONTEND)
 
-    class Engine(NBClientEngine):
-        @classmethod
-        def execute_managed_notebook(cls, nb_man, kernel_name, **kwargs):
-            import papermill.engines as engines
-
-            saved, engines.PapermillNotebookClient = engines.PapermillNotebookClient, Client
-            try:
-                return super().execute_managed_notebook(nb_man, kernel_name, **kwargs)
-            finally:
-                engines.PapermillNotebookClient = saved
-
-    papermill_engines.register("chapter18", Engine)
+    saved, engines.PapermillNotebookClient = engines.PapermillNotebookClient, Client
     env = os.environ.pop("CHAPTER18_FIGURES", None)  # a variant writes and checks no figure
     try:
         papermill.execute_notebook(
             str(src), str(dest), parameters=parameters, cwd=str(src.resolve().parent),
-            engine_name="chapter18", kernel_name="python3", execution_timeout=timeout,
-            progress_bar=False,
+            kernel_name="python3", execution_timeout=timeout, progress_bar=False,
         )
     finally:
+        engines.PapermillNotebookClient = saved
         if env is not None:
             os.environ["CHAPTER18_FIGURES"] = env
 
